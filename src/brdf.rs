@@ -1,0 +1,435 @@
+//! Physically normalized BRDF forms, for path tracers and verification.
+//!
+//! A BRDF `f(L, V)` is reflected radiance per unit irradiance (units 1/sr).
+//! Its directional albedo is `ρ(V) = ∫_H f(L, V)·(N·L) dω_L`; a BRDF
+//! conserves energy when `ρ(V) ≤ 1` for every `V`.
+//!
+//! **Whether a value includes the cosine is explicit in the method name**:
+//! [`Brdf::eval`] is `f(L, V)` alone (pbrt's `f()`); [`Brdf::eval_times_cos`]
+//! is `f(L, V)·max(N·L, 0)` (what Mitsuba 3's `eval()` returns).
+//!
+//! Every form is `0` unless both `L` and `V` are strictly above the surface
+//! (`N·L > 0` and `N·V > 0`), and reciprocal: `f(L, V) = f(V, L)`, bit for
+//! bit, since each is a function of `N·L·N·V`, `N·L + N·V` and `L·V` only.
+//!
+//! | form | `f(L, V)` | largest albedo |
+//! |---|---|---|
+//! | [`LambertBrdf`] | `k_d/π` | `k_d` (every angle) |
+//! | [`ModifiedPhongBrdf`] | `k_d/π + k_s·(n+2)/(2π)·max(R·V, 0)^n` | `k_d + k_s` (at normal incidence) |
+//! | [`BlinnPhongBrdf`], [`Exact`](BlinnPhongNormalization::Exact) | `k_d/π + k_s·(n+2)(n+4)/(8π(2^(−n/2)+n))·(N·H)^n` | `k_d + k_s` |
+//! | [`BlinnPhongBrdf`], [`Popular`](BlinnPhongNormalization::Popular) | `k_d/π + k_s·(n+8)/(8π)·(N·H)^n` | `k_d + g(n)·k_s`, `g ≤ 1.075` |
+
+use crate::error::{non_negative, Error};
+use crate::kernel::{self, Cosines};
+use crate::real::Real;
+use crate::vector::{debug_assert_unit, Vector3};
+
+/// What a constructor does with coefficients whose albedo would exceed 1.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum EnergyPolicy {
+    /// Return [`Error::EnergyGain`] (TF Graphics asserts likewise).
+    #[default]
+    Reject,
+    /// Scale `k_d` and `k_s` by one factor so that the largest albedo is
+    /// exactly at most 1 (Mitsuba 0.6 rescales too, and warns).
+    Rescale,
+    /// Keep the coefficients: the BRDF may gain energy. For art-directed
+    /// shading only; [`Brdf::albedo_bound`] says by how much.
+    Allow,
+}
+
+/// A physically normalized BRDF. See the [module docs](self) for conventions.
+///
+/// Preconditions for every method: `n`, `l`, `v` unit (checked by
+/// `debug_assert!`). Never panics in release builds; NaN inputs give NaN
+/// where the formula uses them (or 0 where they put a direction below the
+/// surface).
+pub trait Brdf<T: Real>: Copy {
+    /// `f(L, V)` in 1/sr, **without** the cosine `N·L`.
+    #[must_use]
+    fn eval(&self, n: T::Vec3, l: T::Vec3, v: T::Vec3) -> T {
+        debug_assert_unit(n, "n");
+        debug_assert_unit(l, "l");
+        debug_assert_unit(v, "v");
+        self.eval_cosines(n.dot(l), n.dot(v), l.dot(v))
+    }
+
+    /// `f(L, V)·max(N·L, 0)`, **with** the cosine: the integrand of the albedo.
+    #[must_use]
+    fn eval_times_cos(&self, n: T::Vec3, l: T::Vec3, v: T::Vec3) -> T {
+        debug_assert_unit(n, "n");
+        debug_assert_unit(l, "l");
+        debug_assert_unit(v, "v");
+        let n_dot_l = n.dot(l);
+        self.eval_cosines(n_dot_l, n.dot(v), l.dot(v)) * n_dot_l.max0()
+    }
+
+    /// `f` from the cosines `N·L`, `N·V`, `L·V` (no cosine factor).
+    #[must_use]
+    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T;
+
+    /// An upper bound on the directional albedo over all `V`: what the
+    /// [`EnergyPolicy`] checks against 1.
+    #[must_use]
+    fn albedo_bound(&self) -> T;
+}
+
+#[inline(always)]
+fn cosines<T>(n_dot_l: T, n_dot_v: T, l_dot_v: T) -> Cosines<T> {
+    Cosines {
+        n_dot_l,
+        n_dot_v,
+        l_dot_v,
+    }
+}
+
+/// Applies `policy` to `(k_d, k_s)` whose largest albedo is `k_d + gain·k_s`.
+fn apply_energy_policy<T: Real>(
+    k_d: T,
+    k_s: T,
+    gain: T,
+    policy: EnergyPolicy,
+) -> Result<(T, T), Error> {
+    let albedo = k_d + gain * k_s;
+    if albedo <= T::ONE || policy == EnergyPolicy::Allow {
+        return Ok((k_d, k_s));
+    }
+    match policy {
+        EnergyPolicy::Reject => Err(Error::EnergyGain {
+            k_d: k_d.to_f64(),
+            k_s: k_s.to_f64(),
+            albedo: albedo.to_f64(),
+        }),
+        _ => {
+            // Compute the factor in f64 and round it down until the f32/f64
+            // sum is ≤ 1: scaling must never leave a BRDF that gains energy.
+            let mut scale = 1.0 / (k_d.to_f64() + gain.to_f64() * k_s.to_f64());
+            loop {
+                let (d, s) = (
+                    T::from_f64(k_d.to_f64() * scale),
+                    T::from_f64(k_s.to_f64() * scale),
+                );
+                if d + gain * s <= T::ONE {
+                    return Ok((d, s));
+                }
+                scale *= 1.0 - 1e-7;
+            }
+        }
+    }
+}
+
+/// Lambert's BRDF `f = k_d/π`: albedo `k_d` at every angle.
+///
+/// ```
+/// use shading::{Brdf, LambertBrdf, Vec3};
+/// let brdf = LambertBrdf::new(0.5)?;
+/// let f = brdf.eval(Vec3::Z, Vec3::Z, Vec3::Z);
+/// assert!((f - 0.5 / core::f32::consts::PI).abs() < 1e-7);
+/// assert!(LambertBrdf::new(1.5f32).is_err());
+/// # Ok::<(), shading::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LambertBrdf<T: Real = f32> {
+    k_d: T,
+    k_d_over_pi: T,
+}
+
+impl<T: Real> LambertBrdf<T> {
+    /// Lambert's BRDF with albedo `k_d ∈ [0, 1]`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `k_d` if NaN, infinite or
+    /// negative; [`Error::EnergyGain`] if `k_d > 1`.
+    #[inline]
+    pub fn new(k_d: T) -> Result<Self, Error> {
+        Self::with_policy(k_d, EnergyPolicy::Reject)
+    }
+
+    /// Lambert's BRDF with an explicit [`EnergyPolicy`] for `k_d > 1`.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), [`Error::EnergyGain`] only under [`EnergyPolicy::Reject`].
+    #[inline]
+    pub fn with_policy(k_d: T, policy: EnergyPolicy) -> Result<Self, Error> {
+        let (k_d, _) = apply_energy_policy(non_negative("k_d", k_d)?, T::ZERO, T::ZERO, policy)?;
+        Ok(Self {
+            k_d,
+            k_d_over_pi: k_d * T::FRAC_1_PI,
+        })
+    }
+
+    /// The albedo `k_d`.
+    #[inline]
+    #[must_use]
+    pub fn k_d(&self) -> T {
+        self.k_d
+    }
+}
+
+impl<T: Real> Brdf<T> for LambertBrdf<T> {
+    #[inline]
+    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, _l_dot_v: T) -> T {
+        if n_dot_l.is_nan() || n_dot_v.is_nan() {
+            n_dot_l + n_dot_v
+        } else if n_dot_l <= T::ZERO || n_dot_v <= T::ZERO {
+            T::ZERO
+        } else {
+            self.k_d_over_pi
+        }
+    }
+
+    #[inline]
+    fn albedo_bound(&self) -> T {
+        self.k_d
+    }
+}
+
+/// The modified Phong BRDF of Lafortune & Willems (1994), Mitsuba 0.6's `phong`:
+///
+/// `f = k_d/π + k_s·(n+2)/(2π)·max(R·V, 0)^n`, `R = 2(N·L)N − L`.
+///
+/// The specular albedo is exactly `k_s` at normal incidence and
+/// `k_s cos θ ≤ ρ_s(θ) ≤ k_s` elsewhere, so the BRDF conserves energy at
+/// every angle iff `k_d + k_s ≤ 1`.
+///
+/// Error (f32): within `4 + 1` ULP of the formula for the computed `R·V`.
+///
+/// ```
+/// use shading::{Brdf, EnergyPolicy, ModifiedPhongBrdf, Vec3};
+/// let brdf = ModifiedPhongBrdf::new(0.3, 0.6, 50.0)?;
+/// assert!(ModifiedPhongBrdf::new(0.5f32, 0.6, 50.0).is_err());
+/// let rescaled = ModifiedPhongBrdf::with_policy(0.5f32, 1.5, 50.0, EnergyPolicy::Rescale)?;
+/// assert!(rescaled.k_d() + rescaled.k_s() <= 1.0);
+/// # Ok::<(), shading::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModifiedPhongBrdf<T: Real = f32> {
+    k_d: T,
+    k_s: T,
+    exponent: T,
+    k_d_over_pi: T,
+    specular_norm: T,
+}
+
+impl<T: Real> ModifiedPhongBrdf<T> {
+    /// The BRDF with diffuse albedo `k_d`, specular albedo `k_s` and
+    /// exponent `n = exponent`, rejecting `k_d + k_s > 1`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `k_d`, `k_s` or `exponent` if NaN,
+    /// infinite or negative; [`Error::EnergyGain`] if `k_d + k_s > 1`.
+    #[inline]
+    pub fn new(k_d: T, k_s: T, exponent: T) -> Result<Self, Error> {
+        Self::with_policy(k_d, k_s, exponent, EnergyPolicy::Reject)
+    }
+
+    /// The BRDF with an explicit [`EnergyPolicy`] for `k_d + k_s > 1`.
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), [`Error::EnergyGain`] only under [`EnergyPolicy::Reject`].
+    #[inline]
+    pub fn with_policy(k_d: T, k_s: T, exponent: T, policy: EnergyPolicy) -> Result<Self, Error> {
+        let k_d = non_negative("k_d", k_d)?;
+        let k_s = non_negative("k_s", k_s)?;
+        let exponent = non_negative("exponent", exponent)?;
+        let (k_d, k_s) = apply_energy_policy(k_d, k_s, T::ONE, policy)?;
+        let norm = (exponent.to_f64() + 2.0) / (2.0 * core::f64::consts::PI);
+        Ok(Self {
+            k_d,
+            k_s,
+            exponent,
+            k_d_over_pi: k_d * T::FRAC_1_PI,
+            specular_norm: T::from_f64(k_s.to_f64() * norm),
+        })
+    }
+
+    /// The diffuse albedo `k_d`.
+    #[inline]
+    #[must_use]
+    pub fn k_d(&self) -> T {
+        self.k_d
+    }
+
+    /// The specular albedo at normal incidence, `k_s`.
+    #[inline]
+    #[must_use]
+    pub fn k_s(&self) -> T {
+        self.k_s
+    }
+
+    /// The Phong exponent `n`.
+    #[inline]
+    #[must_use]
+    pub fn exponent(&self) -> T {
+        self.exponent
+    }
+}
+
+impl<T: Real> Brdf<T> for ModifiedPhongBrdf<T> {
+    #[inline]
+    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
+        let c = cosines(n_dot_l, n_dot_v, l_dot_v);
+        kernel::brdf(
+            c,
+            kernel::r_dot_v(c),
+            self.k_d_over_pi,
+            self.specular_norm,
+            self.exponent,
+        )
+    }
+
+    #[inline]
+    fn albedo_bound(&self) -> T {
+        self.k_d + self.k_s
+    }
+}
+
+/// The normalization of a [`BlinnPhongBrdf`]'s lobe `(N·H)^n`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum BlinnPhongNormalization {
+    /// `(n+2)(n+4)/(8π(2^(−n/2)+n))` (F. Giesen's exact result): the
+    /// specular albedo at normal incidence is exactly `k_s`.
+    #[default]
+    Exact,
+    /// The popular approximation `(n+8)/(8π)`. It **gains energy**: the
+    /// normal-incidence albedo is `g(n)·k_s` with
+    /// `g(n) = (n+8)(2^(−n/2)+n)/((n+2)(n+4))`, peaking at about 1.075
+    /// near `n ≈ 8.8`. The energy check accounts for `g`.
+    Popular,
+}
+
+/// The Blinn-Phong BRDF `f = k_d/π + k_s·c(n)·(N·H)^n`, `H = normalize(L + V)`,
+/// with `c(n)` chosen by [`BlinnPhongNormalization`].
+///
+/// Error (f32): within `5 + 1` ULP of the formula for the computed `N·H`.
+///
+/// ```
+/// use shading::{BlinnPhongBrdf, BlinnPhongNormalization, Brdf, EnergyPolicy};
+/// let exact = BlinnPhongBrdf::new(0.2f32, 0.8, 20.0, BlinnPhongNormalization::Exact)?;
+/// assert_eq!(exact.albedo_bound(), 1.0);
+/// // The popular normalization gains energy, so k_d + k_s = 1 is rejected:
+/// let popular = BlinnPhongBrdf::new(0.2f32, 0.8, 20.0, BlinnPhongNormalization::Popular);
+/// assert!(popular.is_err());
+/// # Ok::<(), shading::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlinnPhongBrdf<T: Real = f32> {
+    k_d: T,
+    k_s: T,
+    exponent: T,
+    normalization: BlinnPhongNormalization,
+    gain: T,
+    k_d_over_pi: T,
+    specular_norm: T,
+}
+
+/// `(c(n), g(n))` in f64: the lobe's normalization and its normal-incidence
+/// albedo per unit `k_s`.
+fn blinn_phong_constants(exponent: f64, normalization: BlinnPhongNormalization) -> (f64, f64) {
+    use core::f64::consts::PI;
+    let n = exponent;
+    // 2^(-n/2) underflows harmlessly to 0 for large n.
+    let exact = (n + 2.0) * (n + 4.0) / (8.0 * PI * (<f64 as Real>::exp2(-n / 2.0) + n));
+    match normalization {
+        BlinnPhongNormalization::Exact => (exact, 1.0),
+        BlinnPhongNormalization::Popular => {
+            let popular = (n + 8.0) / (8.0 * PI);
+            (popular, popular / exact)
+        }
+    }
+}
+
+impl<T: Real> BlinnPhongBrdf<T> {
+    /// The BRDF with diffuse albedo `k_d`, specular coefficient `k_s`,
+    /// exponent `n = exponent` and the given normalization, rejecting
+    /// parameters whose albedo bound `k_d + g(n)·k_s` exceeds 1.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `k_d`, `k_s` or `exponent` if NaN,
+    /// infinite or negative; [`Error::EnergyGain`] if the bound exceeds 1.
+    #[inline]
+    pub fn new(
+        k_d: T,
+        k_s: T,
+        exponent: T,
+        normalization: BlinnPhongNormalization,
+    ) -> Result<Self, Error> {
+        Self::with_policy(k_d, k_s, exponent, normalization, EnergyPolicy::Reject)
+    }
+
+    /// The BRDF with an explicit [`EnergyPolicy`].
+    ///
+    /// # Errors
+    /// As [`new`](Self::new), [`Error::EnergyGain`] only under [`EnergyPolicy::Reject`].
+    #[inline]
+    pub fn with_policy(
+        k_d: T,
+        k_s: T,
+        exponent: T,
+        normalization: BlinnPhongNormalization,
+        policy: EnergyPolicy,
+    ) -> Result<Self, Error> {
+        let k_d = non_negative("k_d", k_d)?;
+        let k_s = non_negative("k_s", k_s)?;
+        let exponent = non_negative("exponent", exponent)?;
+        let (norm, gain) = blinn_phong_constants(exponent.to_f64(), normalization);
+        let gain = T::from_f64(gain);
+        let (k_d, k_s) = apply_energy_policy(k_d, k_s, gain, policy)?;
+        Ok(Self {
+            k_d,
+            k_s,
+            exponent,
+            normalization,
+            gain,
+            k_d_over_pi: k_d * T::FRAC_1_PI,
+            specular_norm: T::from_f64(k_s.to_f64() * norm),
+        })
+    }
+
+    /// The diffuse albedo `k_d`.
+    #[inline]
+    #[must_use]
+    pub fn k_d(&self) -> T {
+        self.k_d
+    }
+
+    /// The specular coefficient `k_s`.
+    #[inline]
+    #[must_use]
+    pub fn k_s(&self) -> T {
+        self.k_s
+    }
+
+    /// The exponent `n`.
+    #[inline]
+    #[must_use]
+    pub fn exponent(&self) -> T {
+        self.exponent
+    }
+
+    /// The normalization.
+    #[inline]
+    #[must_use]
+    pub fn normalization(&self) -> BlinnPhongNormalization {
+        self.normalization
+    }
+}
+
+impl<T: Real> Brdf<T> for BlinnPhongBrdf<T> {
+    #[inline]
+    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
+        let c = cosines(n_dot_l, n_dot_v, l_dot_v);
+        kernel::brdf(
+            c,
+            kernel::n_dot_h(c),
+            self.k_d_over_pi,
+            self.specular_norm,
+            self.exponent,
+        )
+    }
+
+    #[inline]
+    fn albedo_bound(&self) -> T {
+        self.k_d + self.gain * self.k_s
+    }
+}

@@ -1,0 +1,92 @@
+//! Phong and Blinn-Phong, the glossy intensity models.
+//!
+//! Both are `I = k_a·I_a + Σ_lights [k_d·i_d·max(N·L, 0) + k_s·i_s·max(c, 0)^α]`
+//! with `c = R·V` (Phong) or `c = N·H` (Blinn-Phong), and the specular term
+//! `0` where `N·L ≤ 0`. They differ only in the lobe's cosine, so they share
+//! their parameters and validation here.
+
+/// Defines a glossy model type: its parameters, validation, getters and
+/// its [`ShadingModel`] implementation with the given specular kernel.
+macro_rules! glossy_model {
+    ($(#[$doc:meta])* $name:ident, $specular:path) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct $name<T: $crate::Real = f32> {
+            k_a: T,
+            k_d: T,
+            k_s: T,
+            shininess: T,
+        }
+
+        impl<T: $crate::Real> $name<T> {
+            /// The model with diffuse coefficient `k_d`, specular coefficient
+            /// `k_s`, shininess `α = shininess` and `k_a = 1`.
+            ///
+            /// `α = 0` is allowed and gives a constant lobe (`x^0 = 1`, also at `x = 0`).
+            ///
+            /// # Errors
+            /// [`Error::InvalidParameter`]($crate::Error::InvalidParameter) naming `k_d`, `k_s` or `shininess`
+            /// if it is NaN, infinite or negative.
+            #[inline]
+            pub fn new(k_d: T, k_s: T, shininess: T) -> Result<Self, $crate::Error> {
+                Ok(Self {
+                    k_a: T::ONE,
+                    k_d: $crate::error::non_negative("k_d", k_d)?,
+                    k_s: $crate::error::non_negative("k_s", k_s)?,
+                    shininess: $crate::error::non_negative("shininess", shininess)?,
+                })
+            }
+
+            /// The same model with ambient coefficient `k_a`.
+            ///
+            /// # Errors
+            /// [`Error::InvalidParameter`]($crate::Error::InvalidParameter) naming `k_a` if it is NaN, infinite or negative.
+            #[inline]
+            pub fn with_ambient(self, k_a: T) -> Result<Self, $crate::Error> {
+                Ok(Self {
+                    k_a: $crate::error::non_negative("k_a", k_a)?,
+                    ..self
+                })
+            }
+
+            /// The diffuse coefficient `k_d`.
+            #[inline]
+            #[must_use]
+            pub fn k_d(&self) -> T {
+                self.k_d
+            }
+
+            /// The specular coefficient `k_s`.
+            #[inline]
+            #[must_use]
+            pub fn k_s(&self) -> T {
+                self.k_s
+            }
+
+            /// The shininess exponent `α`.
+            #[inline]
+            #[must_use]
+            pub fn shininess(&self) -> T {
+                self.shininess
+            }
+        }
+
+        impl<T: $crate::Real> $crate::ShadingModel<T> for $name<T> {
+            #[inline]
+            fn ambient_coefficient(&self) -> T {
+                self.k_a
+            }
+
+            #[inline]
+            fn light_terms(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T, light_diffuse: T, light_specular: T) -> (T, T) {
+                let c = $crate::model::cosines(n_dot_l, n_dot_v, l_dot_v);
+                (
+                    kernel::diffuse(n_dot_l, self.k_d * light_diffuse),
+                    $specular(c, self.k_s * light_specular, self.shininess),
+                )
+            }
+        }
+    };
+}
+
+pub(crate) use glossy_model;

@@ -1,0 +1,83 @@
+//! Lambert's matte model: `I = k_a·I_a + k_d·i_d·max(N·L, 0)`.
+
+use crate::error::{non_negative, Error};
+use crate::kernel;
+use crate::model::ShadingModel;
+use crate::real::Real;
+
+/// Lambert's model for matte surfaces (paper, wood):
+///
+/// `I = k_a·I_a + k_d·i_d·max(N·L, 0)`
+///
+/// which with the defaults `k_a = 1`, `i_d = 1` is the paper's
+/// `I = I_a + k_d(N·L)`. The specular term is always 0 and `V` is unused.
+/// Evaluate it through [`ShadingModel`].
+///
+/// Error: the diffuse term is within 2 ULP of `k_d·i_d·max(N·L, 0)` for the
+/// computed `N·L` (3 more for `N·L` itself).
+///
+/// ```
+/// use shading::{Lambert, Light, ShadingModel, Vec3};
+/// let lambert = Lambert::new(0.8)?;
+/// let l = Vec3::new(0.0, 0.6, 0.8);
+/// let i = lambert.intensity(0.1, Vec3::Z, Vec3::Z, &Light::new(l));
+/// assert!((i - (0.1 + 0.8 * 0.8)).abs() < 1e-6);
+/// # Ok::<(), shading::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lambert<T: Real = f32> {
+    k_a: T,
+    k_d: T,
+}
+
+impl<T: Real> Lambert<T> {
+    /// Lambert with diffuse coefficient `k_d` and `k_a = 1`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `k_d` if it is NaN, infinite or negative.
+    #[inline]
+    pub fn new(k_d: T) -> Result<Self, Error> {
+        Ok(Self {
+            k_a: T::ONE,
+            k_d: non_negative("k_d", k_d)?,
+        })
+    }
+
+    /// The same model with ambient coefficient `k_a`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `k_a` if it is NaN, infinite or negative.
+    #[inline]
+    pub fn with_ambient(self, k_a: T) -> Result<Self, Error> {
+        Ok(Self {
+            k_a: non_negative("k_a", k_a)?,
+            ..self
+        })
+    }
+
+    /// The diffuse coefficient `k_d`.
+    #[inline]
+    #[must_use]
+    pub fn k_d(&self) -> T {
+        self.k_d
+    }
+}
+
+impl<T: Real> ShadingModel<T> for Lambert<T> {
+    #[inline]
+    fn ambient_coefficient(&self) -> T {
+        self.k_a
+    }
+
+    #[inline]
+    fn light_terms(
+        &self,
+        n_dot_l: T,
+        _n_dot_v: T,
+        _l_dot_v: T,
+        light_diffuse: T,
+        _light_specular: T,
+    ) -> (T, T) {
+        (kernel::diffuse(n_dot_l, self.k_d * light_diffuse), T::ZERO)
+    }
+}

@@ -1,0 +1,204 @@
+//! The interface every intensity model shares.
+
+use crate::kernel::Cosines;
+use crate::light::{ColoredLight, Light, SurfaceColor, Terms};
+use crate::real::Real;
+use crate::vector::{debug_assert_unit, Vector3};
+
+/// An intensity (paper-form) shading model: [`Lambert`](crate::Lambert),
+/// [`Phong`](crate::Phong) or [`BlinnPhong`](crate::BlinnPhong).
+///
+/// A model is a validated set of material coefficients: `k_a` (ambient),
+/// `k_d` (diffuse), and for the glossy models `k_s` (specular) and `α`
+/// (shininess). Evaluation takes the scene's ambient intensity `I_a`, the
+/// unit normal `N`, the unit direction to the viewer `V` and one or more
+/// [`Light`]s, all pointing away from the surface:
+///
+/// `I = k_a·I_a + Σ_lights (diffuse + specular)`.
+///
+/// With `k_a = 1` and unit light powers (the defaults) this is exactly the
+/// source paper's `I = I_a + k_d(N·L) + k_s(R·V)^α i_s`, with the cosines
+/// clamped at 0 and no highlight where `N·L ≤ 0`.
+///
+/// # Preconditions and special values
+/// `N`, `V` and each `L` are unit (checked by `debug_assert!`); the result
+/// is then finite and every term `≥ 0`. Evaluation never panics in release
+/// builds. A NaN component anywhere the formula uses it gives a NaN total.
+/// Non-unit vectors are not normalized: the cosines are used as they come.
+pub trait ShadingModel<T: Real>: Copy {
+    /// The ambient coefficient `k_a`.
+    #[must_use]
+    fn ambient_coefficient(&self) -> T;
+
+    /// The `(diffuse, specular)` terms of one light from the three cosines.
+    #[doc(hidden)]
+    #[must_use]
+    fn light_terms(
+        &self,
+        n_dot_l: T,
+        n_dot_v: T,
+        l_dot_v: T,
+        light_diffuse: T,
+        light_specular: T,
+    ) -> (T, T);
+
+    /// The separate terms for one light.
+    ///
+    /// ```
+    /// use shading::{Light, Phong, ShadingModel, Vec3};
+    /// let phong = Phong::new(0.6, 0.3, 8.0)?;
+    /// let t = phong.terms(0.1, Vec3::Z, Vec3::Z, &Light::new(Vec3::Z));
+    /// assert_eq!((t.ambient, t.diffuse, t.specular), (0.1, 0.6, 0.3));
+    /// # Ok::<(), shading::Error>(())
+    /// ```
+    #[inline]
+    #[must_use]
+    fn terms(
+        &self,
+        ambient: T,
+        n: impl Into<T::Vec3>,
+        v: impl Into<T::Vec3>,
+        light: &Light<T>,
+    ) -> Terms<T> {
+        let (n, v) = (n.into(), v.into());
+        debug_assert_unit(n, "n");
+        debug_assert_unit(v, "v");
+        let l = light.direction();
+        let (diffuse, specular) = self.light_terms(
+            n.dot(l),
+            n.dot(v),
+            l.dot(v),
+            light.diffuse(),
+            light.specular(),
+        );
+        Terms {
+            ambient: self.ambient_coefficient() * ambient,
+            diffuse,
+            specular,
+        }
+    }
+
+    /// The total intensity `I` for one light: [`terms`](Self::terms)`.total()`.
+    ///
+    /// Error: within `4 + e_pow` ULP of the exact value for the given f32/f64
+    /// inputs where no cancellation occurs in `R·V` or `N·H` (`e_pow ≤ 1` is
+    /// the `powf` error, amplified by `α·|ln(cos)|` through the rounding of the cosine).
+    #[inline]
+    #[must_use]
+    fn intensity(
+        &self,
+        ambient: T,
+        n: impl Into<T::Vec3>,
+        v: impl Into<T::Vec3>,
+        light: &Light<T>,
+    ) -> T {
+        self.terms(ambient, n, v, light).total()
+    }
+
+    /// The separate terms summed over several lights (in slice order).
+    ///
+    /// ```
+    /// use shading::{Lambert, Light, ShadingModel, Vec3};
+    /// let lambert = Lambert::new(0.5)?;
+    /// let lights = [Light::new(Vec3::Z), Light::new(Vec3::X)];
+    /// let t = lambert.terms_lights(0.0, Vec3::Z, Vec3::Z, &lights);
+    /// assert_eq!(t.diffuse, 0.5); // the second light is at grazing incidence
+    /// # Ok::<(), shading::Error>(())
+    /// ```
+    #[inline]
+    #[must_use]
+    fn terms_lights(
+        &self,
+        ambient: T,
+        n: impl Into<T::Vec3>,
+        v: impl Into<T::Vec3>,
+        lights: &[Light<T>],
+    ) -> Terms<T> {
+        let (n, v) = (n.into(), v.into());
+        debug_assert_unit(n, "n");
+        debug_assert_unit(v, "v");
+        let n_dot_v = n.dot(v);
+        let mut terms = Terms {
+            ambient: self.ambient_coefficient() * ambient,
+            diffuse: T::ZERO,
+            specular: T::ZERO,
+        };
+        for light in lights {
+            let l = light.direction();
+            let (d, s) = self.light_terms(
+                n.dot(l),
+                n_dot_v,
+                l.dot(v),
+                light.diffuse(),
+                light.specular(),
+            );
+            terms.diffuse += d;
+            terms.specular += s;
+        }
+        terms
+    }
+
+    /// The total intensity over several lights.
+    #[inline]
+    #[must_use]
+    fn intensity_lights(
+        &self,
+        ambient: T,
+        n: impl Into<T::Vec3>,
+        v: impl Into<T::Vec3>,
+        lights: &[Light<T>],
+    ) -> T {
+        self.terms_lights(ambient, n, v, lights).total()
+    }
+
+    /// Linear RGB: `k_a·ambient ⊙ C_a + Σ color_i ⊙ (diffuse_i·C_d + specular_i·C_s)`,
+    /// where `ambient` is the scene's RGB ambient intensity and `C_*` the
+    /// surface's colours.
+    ///
+    /// ```
+    /// use shading::{ColoredLight, Light, Phong, ShadingModel, SurfaceColor, Vec3};
+    /// let phong = Phong::new(0.5, 0.5, 16.0)?;
+    /// let white = ColoredLight { light: Light::new(Vec3::Z), color: Vec3::ONE };
+    /// let rgb = phong.rgb(Vec3::ZERO, Vec3::Z, Vec3::Z, &[white], &SurfaceColor::plastic(Vec3::X));
+    /// assert_eq!(rgb, Vec3::new(1.0, 0.5, 0.5));
+    /// # Ok::<(), shading::Error>(())
+    /// ```
+    #[inline]
+    #[must_use]
+    fn rgb(
+        &self,
+        ambient: T::Vec3,
+        n: impl Into<T::Vec3>,
+        v: impl Into<T::Vec3>,
+        lights: &[ColoredLight<T>],
+        colors: &SurfaceColor<T::Vec3>,
+    ) -> T::Vec3 {
+        let (n, v) = (n.into(), v.into());
+        debug_assert_unit(n, "n");
+        debug_assert_unit(v, "v");
+        let n_dot_v = n.dot(v);
+        let mut rgb = ambient * colors.ambient * self.ambient_coefficient();
+        for ColoredLight { light, color } in lights {
+            let l = light.direction();
+            let (d, s) = self.light_terms(
+                n.dot(l),
+                n_dot_v,
+                l.dot(v),
+                light.diffuse(),
+                light.specular(),
+            );
+            rgb = rgb + *color * (colors.diffuse * d + colors.specular * s);
+        }
+        rgb
+    }
+}
+
+/// The cosines of one scalar sample.
+#[inline(always)]
+pub(crate) fn cosines<T>(n_dot_l: T, n_dot_v: T, l_dot_v: T) -> Cosines<T> {
+    Cosines {
+        n_dot_l,
+        n_dot_v,
+        l_dot_v,
+    }
+}

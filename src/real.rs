@@ -1,0 +1,188 @@
+//! The scalar types the crate computes in: `f32` and `f64`.
+
+use core::fmt::{Debug, Display};
+use core::ops::{Add, AddAssign, Div, Mul, MulAssign, Neg, Sub, SubAssign};
+
+use crate::lane::Lane;
+use crate::vector::Vector3;
+
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for f32 {}
+    impl Sealed for f64 {}
+}
+
+/// A floating-point scalar the models are evaluated in: `f32` or `f64`.
+///
+/// Sealed: implemented for exactly `f32` and `f64`. The transcendental
+/// functions come from the platform's libm through `std` when the `std`
+/// feature is on and the `libm` feature is off, and from the `libm` crate
+/// otherwise; both are within 1 ULP of the correctly rounded result
+/// (glibc and musl/`libm` documented bounds).
+pub trait Real:
+    sealed::Sealed
+    + Lane<Scalar = Self, Mask = bool>
+    + Copy
+    + Debug
+    + Display
+    + Default
+    + PartialEq
+    + PartialOrd
+    + Send
+    + Sync
+    + 'static
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+{
+    /// The glam vector type with this scalar: `Vec3` for `f32`, `DVec3` for `f64`.
+    type Vec3: Vector3<Scalar = Self>;
+
+    /// `0`.
+    const ZERO: Self;
+    /// `1`.
+    const ONE: Self;
+    /// `2`.
+    const TWO: Self;
+    /// `π`.
+    const PI: Self;
+    /// `1/π`.
+    const FRAC_1_PI: Self;
+    /// The machine epsilon (`2^-23` for `f32`, `2^-52` for `f64`).
+    const EPSILON: Self;
+
+    /// Converts from `f64`, rounding to nearest.
+    #[must_use]
+    fn from_f64(value: f64) -> Self;
+    /// Converts to `f64` exactly.
+    #[must_use]
+    fn to_f64(self) -> f64;
+    /// The square root, correctly rounded; used by [`Lane::sqrt`].
+    #[doc(hidden)]
+    #[must_use]
+    fn sqrt_real(self) -> Self;
+    /// `self^exponent` within 1 ULP; `x^0 = 1` for every `x`, `0^e = 0` for `e > 0`.
+    #[must_use]
+    fn powf(self, exponent: Self) -> Self;
+    /// `2^self` within 1 ULP.
+    #[must_use]
+    fn exp2(self) -> Self;
+    /// The sine, within 1 ULP.
+    #[must_use]
+    fn sin(self) -> Self;
+    /// The cosine, within 1 ULP.
+    #[must_use]
+    fn cos(self) -> Self;
+    /// The arc cosine, within 1 ULP; NaN outside `[-1, 1]`.
+    #[must_use]
+    fn acos(self) -> Self;
+    /// The absolute value.
+    #[must_use]
+    fn abs(self) -> Self;
+    /// `true` unless NaN or ±∞.
+    #[must_use]
+    fn is_finite(self) -> bool;
+    /// `true` for NaN.
+    #[must_use]
+    fn is_nan(self) -> bool;
+}
+
+macro_rules! impl_real {
+    ($t:ident, $vec:ty, $libm_suffix:ident) => {
+        impl Real for $t {
+            type Vec3 = $vec;
+
+            const ZERO: Self = 0.0;
+            const ONE: Self = 1.0;
+            const TWO: Self = 2.0;
+            const PI: Self = core::$t::consts::PI;
+            const FRAC_1_PI: Self = core::$t::consts::FRAC_1_PI;
+            const EPSILON: Self = $t::EPSILON;
+
+            #[inline]
+            fn from_f64(value: f64) -> Self {
+                value as $t
+            }
+            #[inline]
+            fn to_f64(self) -> f64 {
+                self as f64
+            }
+            #[inline]
+            fn sqrt_real(self) -> Self {
+                impl_real!(@call $t, $libm_suffix, sqrt, self)
+            }
+            #[inline]
+            fn powf(self, exponent: Self) -> Self {
+                impl_real!(@call2 $t, $libm_suffix, powf, pow, self, exponent)
+            }
+            #[inline]
+            fn exp2(self) -> Self {
+                impl_real!(@call $t, $libm_suffix, exp2, self)
+            }
+            #[inline]
+            fn sin(self) -> Self {
+                impl_real!(@call $t, $libm_suffix, sin, self)
+            }
+            #[inline]
+            fn cos(self) -> Self {
+                impl_real!(@call $t, $libm_suffix, cos, self)
+            }
+            #[inline]
+            fn acos(self) -> Self {
+                impl_real!(@call $t, $libm_suffix, acos, self)
+            }
+            #[inline]
+            fn abs(self) -> Self {
+                $t::from_bits(self.to_bits() & !(-0.0 as $t).to_bits())
+            }
+            #[inline]
+            fn is_finite(self) -> bool {
+                $t::is_finite(self)
+            }
+            #[inline]
+            fn is_nan(self) -> bool {
+                $t::is_nan(self)
+            }
+        }
+    };
+    (@call $t:ident, $s:ident, $f:ident, $x:expr) => {{
+        #[cfg(all(feature = "std", not(feature = "libm")))]
+        {
+            $t::$f($x)
+        }
+        #[cfg(not(all(feature = "std", not(feature = "libm"))))]
+        {
+            impl_real!(@libm $s, $f)($x)
+        }
+    }};
+    (@call2 $t:ident, $s:ident, $f:ident, $libm_f:ident, $x:expr, $y:expr) => {{
+        #[cfg(all(feature = "std", not(feature = "libm")))]
+        {
+            $t::$f($x, $y)
+        }
+        #[cfg(not(all(feature = "std", not(feature = "libm"))))]
+        {
+            impl_real!(@libm $s, $libm_f)($x, $y)
+        }
+    }};
+    (@libm f, sqrt) => { libm::sqrtf };
+    (@libm f, pow) => { libm::powf };
+    (@libm f, exp2) => { libm::exp2f };
+    (@libm f, sin) => { libm::sinf };
+    (@libm f, cos) => { libm::cosf };
+    (@libm f, acos) => { libm::acosf };
+    (@libm d, sqrt) => { libm::sqrt };
+    (@libm d, pow) => { libm::pow };
+    (@libm d, exp2) => { libm::exp2 };
+    (@libm d, sin) => { libm::sin };
+    (@libm d, cos) => { libm::cos };
+    (@libm d, acos) => { libm::acos };
+}
+
+impl_real!(f32, glam::Vec3, f);
+impl_real!(f64, glam::DVec3, d);

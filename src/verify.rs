@@ -1,0 +1,1 @@
+//! Numerical verification (placeholder being written).
