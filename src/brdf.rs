@@ -274,7 +274,7 @@ impl<T: Real> Brdf<T> for ModifiedPhongBrdf<T> {
             kernel::r_dot_v(c),
             self.k_d_over_pi,
             self.specular_norm,
-            self.exponent,
+            |x: T| x.powf(self.exponent),
         )
     }
 
@@ -424,7 +424,7 @@ impl<T: Real> Brdf<T> for BlinnPhongBrdf<T> {
             kernel::n_dot_h(c),
             self.k_d_over_pi,
             self.specular_norm,
-            self.exponent,
+            |x: T| x.powf(self.exponent),
         )
     }
 

@@ -82,7 +82,7 @@ macro_rules! glossy_model {
                 let c = $crate::model::cosines(n_dot_l, n_dot_v, l_dot_v);
                 (
                     kernel::diffuse(n_dot_l, self.k_d * light_diffuse),
-                    $specular(c, self.k_s * light_specular, self.shininess),
+                    $specular(c, self.k_s * light_specular, |x| $crate::Real::powf(x, self.shininess)),
                 )
             }
         }

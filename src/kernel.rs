@@ -46,28 +46,28 @@ pub(crate) fn diffuse<L: Lane>(n_dot_l: L, kd_id: L) -> L {
     kd_id * n_dot_l.max0()
 }
 
-/// A specular lobe `ks_is·max(cos, 0)^α`, zero where `N·L ≤ 0` (no highlight
+/// A specular lobe `ks_is·pow(max(cos, 0))`, `pow(x) = x^α`, zero where `N·L ≤ 0` (no highlight
 /// on the side facing away from the light). NaN cosines give NaN.
 #[inline(always)]
-pub(crate) fn lobe<L: Lane>(n_dot_l: L, lobe_cos: L, ks_is: L, alpha: L::Scalar) -> L {
+pub(crate) fn lobe<L: Lane>(n_dot_l: L, lobe_cos: L, ks_is: L, pow: impl Fn(L) -> L) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
-    let specular = ks_is * lobe_cos.max0().pow(alpha);
+    let specular = ks_is * pow(lobe_cos.max0());
     L::select(n_dot_l.le(zero), zero, specular)
 }
 
 /// Phong's specular term `k_s·i_s·max(R·V, 0)^α`, zero where `N·L ≤ 0`.
 #[inline(always)]
-pub(crate) fn phong_specular<L: Lane>(c: Cosines<L>, ks_is: L, alpha: L::Scalar) -> L {
-    lobe(c.n_dot_l, r_dot_v(c), ks_is, alpha)
+pub(crate) fn phong_specular<L: Lane>(c: Cosines<L>, ks_is: L, pow: impl Fn(L) -> L) -> L {
+    lobe(c.n_dot_l, r_dot_v(c), ks_is, pow)
 }
 
 /// Blinn-Phong's specular term `k_s·i_s·max(N·H, 0)^α`, zero where `N·L ≤ 0`.
 #[inline(always)]
-pub(crate) fn blinn_phong_specular<L: Lane>(c: Cosines<L>, ks_is: L, alpha: L::Scalar) -> L {
-    lobe(c.n_dot_l, n_dot_h(c), ks_is, alpha)
+pub(crate) fn blinn_phong_specular<L: Lane>(c: Cosines<L>, ks_is: L, pow: impl Fn(L) -> L) -> L {
+    lobe(c.n_dot_l, n_dot_h(c), ks_is, pow)
 }
 
-/// A BRDF `diffuse + specular·max(cos, 0)^n` (no cosine factor), zero unless
+/// A BRDF `diffuse + specular·pow(max(cos, 0))`, `pow(x) = x^n` (no cosine factor), zero unless
 /// both `L` and `V` are above the surface. NaN cosines give NaN.
 #[inline(always)]
 pub(crate) fn brdf<L: Lane>(
@@ -75,9 +75,9 @@ pub(crate) fn brdf<L: Lane>(
     lobe_cos: L,
     diffuse: L,
     specular: L,
-    exponent: L::Scalar,
+    pow: impl Fn(L) -> L,
 ) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
-    let value = L::mul_add(specular, lobe_cos.max0().pow(exponent), diffuse);
+    let value = L::mul_add(specular, pow(lobe_cos.max0()), diffuse);
     L::select(c.n_dot_l.le(zero) | c.n_dot_v.le(zero), zero, value)
 }

@@ -1,25 +1,41 @@
 //! The lane abstraction the shading kernels are written over.
 //!
-//! Every kernel in [`crate::kernel`] is generic over a [`Lane`]: a scalar
-//! (`f32`, `f64`: one lane) or a SIMD register of several. Backends supply
-//! only these operations; the shading logic exists once.
+//! Every kernel is generic over a [`Lane`]: a scalar (`f32`, `f64`: one
+//! lane), a portable array ([`crate::wide`]) or a SIMD register of a
+//! backend. Lane types supply only these operations; the shading logic and
+//! the `pow` algorithms exist once.
 
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
 use crate::real::Real;
 
+pub(crate) mod sealed {
+    pub trait Sealed {}
+}
+
 /// One or more floating-point lanes the kernels compute on.
 ///
-/// Implemented for `f32` and `f64` (one lane each) and, by the SIMD backends,
-/// for register types. The operations are IEEE-754 lane by lane, rounded to
-/// nearest, with the exceptions stated on each method.
+/// Sealed. The operations are IEEE-754 lane by lane, rounded to nearest,
+/// with the exceptions stated on each method. Where a method says
+/// "unspecified", the value is some finite or non-finite number, never UB:
+/// the kernels select it away.
 pub trait Lane:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
+    sealed::Sealed
+    + Copy
+    + core::fmt::Debug
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
 {
     /// The scalar in each lane.
     type Scalar: Real;
     /// A per-lane boolean.
     type Mask: Copy + BitOr<Output = Self::Mask>;
+    /// The `f64` lanes that hold this lane type's values widened: `Self` for
+    /// `f64` lanes; for `f32` lanes, as many `f64` lanes as fit one register
+    /// (the conversion is done in halves where needed).
+    type Wide: Lane<Scalar = f64>;
     /// The number of lanes.
     const LANES: usize;
 
@@ -27,9 +43,18 @@ pub trait Lane:
     #[must_use]
     fn splat(value: Self::Scalar) -> Self;
 
+    /// Lanes `0..LANES` of `values`. Precondition: `values.len() ≥ LANES`
+    /// (callers guarantee it; a shorter slice panics rather than reading out
+    /// of bounds).
+    #[must_use]
+    fn load(values: &[Self::Scalar]) -> Self;
+
+    /// Writes the lanes to `out[0..LANES]`. Precondition as [`load`](Self::load).
+    fn store(self, out: &mut [Self::Scalar]);
+
     /// `a·b + c`. Fused (one rounding) on backends with FMA; a separate
     /// multiply and add (two roundings) on the others, including the scalar
-    /// `f32`/`f64` lanes, where a software `fma` would cost ~20x. Rust never
+    /// and portable lanes, where a software `fma` would cost ~20x. Rust never
     /// fuses `a * b + c` by itself, so every place where fusing is allowed
     /// says so by calling this.
     #[must_use]
@@ -39,12 +64,16 @@ pub trait Lane:
     #[must_use]
     fn le(self, rhs: Self) -> Self::Mask;
 
+    /// Per lane `self < rhs` (false if either is NaN).
+    #[must_use]
+    fn lt(self, rhs: Self) -> Self::Mask;
+
     /// Per lane `if mask { if_true } else { if_false }`.
     #[must_use]
     fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self;
 
-    /// Per lane `self` if `self > 0`, else `+0`; NaN stays NaN; `-0` stays `-0`
-    /// (x86's `maxps(0, x)`: the second operand wins on NaN, so every
+    /// Per lane `self` if `self > 0`, else `+0`; NaN stays NaN; `-0` stays
+    /// `-0` (x86's `maxps(0, x)`: the second operand wins on NaN, so every
     /// backend agrees bit for bit).
     #[must_use]
     fn max0(self) -> Self;
@@ -53,23 +82,62 @@ pub trait Lane:
     #[must_use]
     fn sqrt(self) -> Self;
 
-    /// `self^exponent` for `self ∈ [0, 1]` (or NaN, or `-0`) and a finite
-    /// `exponent ≥ 0`, within 1 ULP; `x^0 = 1` for every `x`, `0^e = 0` for
-    /// `e > 0`.
+    /// The nearest integer, ties to even, for `|self| < 2^(p−2)` (`p` the
+    /// significand's bits); unspecified beyond.
     #[must_use]
-    fn pow(self, exponent: Self::Scalar) -> Self;
+    fn round_int(self) -> Self;
+
+    /// `(e, m)` with `self = m·2^e`, `m ∈ [1, 2)`, `e` integral, for a
+    /// positive normal `self`; unspecified otherwise.
+    #[must_use]
+    fn exponent_mantissa(self) -> (Self, Self);
+
+    /// `self·2^k` exactly, for `self ∈ [0.5, 2)` and integral `k` where the
+    /// result is normal; unspecified otherwise.
+    #[must_use]
+    fn scale_pow2(self, k: Self) -> Self;
+
+    /// Applies `f` to the lanes widened to `f64` and rounds the result back
+    /// to nearest.
+    #[must_use]
+    fn map_wide(self, f: impl Fn(Self::Wide) -> Self::Wide) -> Self;
+
+    /// Applies `f` to each lane.
+    #[must_use]
+    fn map_lanes(self, f: impl Fn(Self::Scalar) -> Self::Scalar) -> Self;
+
+    /// `self^exponent` in the accurate tier (see [`crate::pow`]).
+    #[must_use]
+    fn pow_accurate(self, exponent: Self::Scalar) -> Self;
+
+    /// `self^exponent` in the fast tier (see [`crate::pow`]).
+    #[must_use]
+    fn pow_fast(self, exponent: Self::Scalar) -> Self;
 }
 
+/// Defines `round_int`, `exponent_mantissa` and `scale_pow2` of a scalar lane
+/// type through its bits, as the SSE2 backend does per lane.
 macro_rules! impl_scalar_lane {
-    ($t:ty) => {
+    ($t:ident, $bits:ident, $mant:expr, $bias:expr, $accurate:path, $fast:path) => {
+        impl sealed::Sealed for $t {}
+
         impl Lane for $t {
             type Scalar = $t;
             type Mask = bool;
+            type Wide = f64;
             const LANES: usize = 1;
 
             #[inline(always)]
             fn splat(value: $t) -> Self {
                 value
+            }
+            #[inline(always)]
+            fn load(values: &[$t]) -> Self {
+                values[0]
+            }
+            #[inline(always)]
+            fn store(self, out: &mut [$t]) {
+                out[0] = self;
             }
             #[inline(always)]
             fn mul_add(a: Self, b: Self, c: Self) -> Self {
@@ -78,6 +146,10 @@ macro_rules! impl_scalar_lane {
             #[inline(always)]
             fn le(self, rhs: Self) -> bool {
                 self <= rhs
+            }
+            #[inline(always)]
+            fn lt(self, rhs: Self) -> bool {
+                self < rhs
             }
             #[inline(always)]
             fn select(mask: bool, if_true: Self, if_false: Self) -> Self {
@@ -100,12 +172,58 @@ macro_rules! impl_scalar_lane {
                 Real::sqrt_real(self)
             }
             #[inline(always)]
-            fn pow(self, exponent: $t) -> Self {
-                Real::powf(self, exponent)
+            fn round_int(self) -> Self {
+                // The SSE2 backend's trick, so both agree bit for bit: adding
+                // 1.5·2^(p−1) pushes the fraction bits out, rounding to even.
+                let magic: $t = 1.5 * (1u64 << ($mant)) as $t;
+                (self + magic) - magic
+            }
+            #[inline(always)]
+            fn exponent_mantissa(self) -> (Self, Self) {
+                let bits = self.to_bits();
+                let biased = (bits >> $mant) as i64;
+                let mantissa =
+                    $t::from_bits((bits & ((1 << $mant) - 1)) | (($bias as $bits) << $mant));
+                ((biased - $bias) as $t, mantissa)
+            }
+            #[inline(always)]
+            fn scale_pow2(self, k: Self) -> Self {
+                let k = k as i64;
+                $t::from_bits(self.to_bits().wrapping_add((k as $bits) << $mant))
+            }
+            #[inline(always)]
+            fn map_wide(self, f: impl Fn(f64) -> f64) -> Self {
+                f(self as f64) as $t
+            }
+            #[inline(always)]
+            fn map_lanes(self, f: impl Fn($t) -> $t) -> Self {
+                f(self)
+            }
+            #[inline(always)]
+            fn pow_accurate(self, exponent: $t) -> Self {
+                $accurate(self, exponent)
+            }
+            #[inline(always)]
+            fn pow_fast(self, exponent: $t) -> Self {
+                $fast(self, exponent)
             }
         }
     };
 }
 
-impl_scalar_lane!(f32);
-impl_scalar_lane!(f64);
+impl_scalar_lane!(
+    f32,
+    u32,
+    23,
+    127,
+    crate::pow::accurate_f32,
+    crate::pow::fast_f32
+);
+impl_scalar_lane!(
+    f64,
+    u64,
+    52,
+    1023,
+    crate::pow::accurate_f64,
+    crate::pow::fast_f64
+);

@@ -53,6 +53,18 @@ pub trait Real:
     const PI: Self;
     /// `1/π`.
     const FRAC_1_PI: Self;
+    /// `1/2`.
+    const HALF: Self;
+    /// `√2`.
+    const SQRT_2: Self;
+    /// The smallest positive normal value.
+    const MIN_POSITIVE: Self;
+    /// `+∞`.
+    const INFINITY: Self;
+    /// `MAX_EXP − 1`: `2^y` overflows for `y ≥` this plus 1; used as the
+    /// overflow threshold of the batch `pow`.
+    #[doc(hidden)]
+    const MAX_EXP_POW2: Self;
     /// The machine epsilon (`2^-23` for `f32`, `2^-52` for `f64`).
     const EPSILON: Self;
 
@@ -103,6 +115,11 @@ macro_rules! impl_real {
             const PI: Self = core::$t::consts::PI;
             const FRAC_1_PI: Self = core::$t::consts::FRAC_1_PI;
             const EPSILON: Self = $t::EPSILON;
+            const HALF: Self = 0.5;
+            const SQRT_2: Self = core::$t::consts::SQRT_2;
+            const MIN_POSITIVE: Self = $t::MIN_POSITIVE;
+            const INFINITY: Self = $t::INFINITY;
+            const MAX_EXP_POW2: Self = ($t::MAX_EXP - 1) as $t;
 
             #[inline]
             fn from_f64(value: f64) -> Self {

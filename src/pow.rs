@@ -1,0 +1,241 @@
+//! `x^α` for the specular lobe: `x ∈ [0, 1]`, `α ≥ 0`, in two tiers.
+//!
+//! The lobe needs `max(cos, 0)^α`. Its domain is far smaller than a general
+//! `powf`'s, so both tiers are one algorithm over [`Lane`] operations,
+//! `x^α = 2^(α·log2 x)`, with polynomials fitted on the reduced ranges
+//! (`tools/fit_pow.py` regenerates the coefficients):
+//!
+//! 1. `x = m·2^e` with `m ∈ [√½, √2)` (subnormal `x` pre-scaled by `2^s`);
+//! 2. `log2 x = e + t·P(t)`, `t = m − 1`, `P ≈ log2(1+t)/t`;
+//! 3. `y = α·log2 x`, `k = round(y)`, `f = y − k ∈ [−½, ½]` (exact);
+//! 4. `2^y = (1 + f·Q(f))·2^k`, `Q ≈ (2^f − 1)/f`, so `2^0 = 1` exactly.
+//!
+//! | tier | `f32` lanes | `f64` lanes |
+//! |---|---|---|
+//! | [accurate](PowTier::Accurate) | steps 1–4 in `f64` (`P` degree 12, rel. 1.9e-11; `Q` degree 6, rel. 2.7e-10), one rounding to `f32`: **≤ 1 ULP** | the platform's/`libm`'s `pow` per lane: ≤ 1 ULP |
+//! | [fast](PowTier::Fast) | steps 1–4 in `f32` (`P` degree 8, rel. 3.0e-8; `Q` degree 4, rel. 4.9e-7): **rel. ≤ 1e-5** where `x^α ≥ 2^−20`, abs. ≤ 1e-11 below; integral `α ≤ 128` by repeated squaring (rel. ≤ `(α−1)·2^−24`) | steps 1–4 in `f64` with the accurate polynomials: rel. ≤ 2e-8 |
+//!
+//! Why the accurate `f32` tier works in `f64`: an error `δ` in `y` is a
+//! relative error `ln2·δ` in `2^y`, and `|y|` reaches 126 before the result
+//! leaves the normal range, so `f32` needs `log2 x` to ~3e-10 relative —
+//! beyond `f32`'s own precision. In `f64` the total error before the final
+//! rounding is ≤ 126·1.9e-11·ln2 + 3e-10·½ ≈ 1.8e-9 relative (≤ 0.03 ULP of
+//! `f32`), so the result is the correctly rounded one or its neighbour
+//! (≤ 1 ULP; the correctly rounded `f32` of an `f64` `powf` is the oracle,
+//! and double rounding can only matter within 2^-29 ULP of a midpoint).
+//!
+//! # Special cases (both tiers, every backend)
+//!
+//! - `x^0 = 1` for every `x` (also `0^0` and NaN⁰, as IEEE `pow`);
+//! - `0^α = 0` and `(−0)^α = +0` for `α > 0`; `1^α = 1`;
+//! - results below `2^−126` (`f32`) / `2^−1022` (`f64`), which would be
+//!   subnormal, are `+0`, computed without a slow path; subnormal `x` is
+//!   handled exactly (pre-scaled);
+//! - NaN gives NaN; `+∞` gives `+∞`.
+//!
+//! Outside the domain (`x > 1` from non-unit inputs) the same formula runs:
+//! accurate while `y < 127`, `+∞` from there on. Negative `x` never reaches
+//! `pow` (the lobe clamps at 0).
+
+use crate::lane::Lane;
+use crate::real::Real;
+
+/// The accuracy tier of `x^α` in batch evaluation. See the [module docs](self).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum PowTier {
+    /// ≤ 1 ULP for `f32` (correctly rounded or its neighbour); ≤ 1 ULP for `f64`.
+    #[default]
+    Accurate,
+    /// Relative error ≤ 1e-5 where the result is ≥ 2^−20, absolute error
+    /// ≤ 1e-11 below that (`f32`); relative ≤ 2e-8 (`f64`).
+    Fast,
+}
+
+/// The constants of one instance of the algorithm.
+struct Poly<S: 'static, const NL: usize, const NE: usize> {
+    /// `P(t) ≈ log2(1+t)/t` on `[√½ − 1, √2 − 1]`, lowest degree first.
+    log2: [S; NL],
+    /// `Q(f) ≈ (2^f − 1)/f` on `[−½, ½]`, lowest degree first.
+    exp2: [S; NE],
+}
+
+const FAST_F32: Poly<f32, 9, 5> = Poly {
+    log2: [
+        1.442_695,
+        -0.721_347_5,
+        0.480_910_75,
+        -0.360_693_27,
+        0.287_903_26,
+        -0.239_169_88,
+        0.216_078_23,
+        -0.205_861_88,
+        0.123_109_68,
+    ],
+    exp2: [
+        0.693_147_2,
+        0.240_223_49,
+        0.055_503_81,
+        0.009_666_369,
+        0.001_338_130_3,
+    ],
+};
+
+const ACCURATE_F64: Poly<f64, 13, 7> = Poly {
+    log2: [
+        1.442_695_040_870_879_4,
+        -0.721_347_520_963_155_2,
+        0.480_898_360_176_245_9,
+        -0.360_673_655_315_939_6,
+        0.288_537_394_378_739_5,
+        -0.240_454_336_964_119_98,
+        0.206_172_832_267_519_85,
+        -0.180_271_025_771_149_4,
+        0.158_783_568_325_107_18,
+        -0.143_490_393_752_809_96,
+        0.144_950_529_998_158_44,
+        -0.141_447_882_105_873_9,
+        0.075_537_903_980_134_11,
+    ],
+    exp2: [
+        0.693_147_180_559_945_3,
+        0.240_226_509_222_887_58,
+        0.055_504_108_839_096_18,
+        0.009_618_056_678_524_638,
+        0.001_333_350_238_616_277,
+        0.000_154_614_446_985_691_3,
+        0.000_015_297_323_760_701_074,
+    ],
+};
+
+/// `c[0] + x·(c[1] + x·(…))`, with fusable steps.
+#[inline(always)]
+fn horner<L: Lane, const N: usize>(x: L, c: &[L::Scalar; N]) -> L {
+    let mut acc = L::splat(c[N - 1]);
+    let mut i = N - 1;
+    while i > 0 {
+        i -= 1;
+        acc = L::mul_add(acc, x, L::splat(c[i]));
+    }
+    acc
+}
+
+/// Steps 1–4 of the module docs for `α > 0`. `subnormal_scale_log2` lifts
+/// subnormal `x` into the normal range; results below `2^y_min` are 0.
+#[inline(always)]
+fn pow_poly<L: Lane, const NL: usize, const NE: usize>(
+    x: L,
+    alpha: L::Scalar,
+    poly: &Poly<L::Scalar, NL, NE>,
+    subnormal_scale_log2: L::Scalar,
+    y_min: L::Scalar,
+) -> L {
+    let zero = L::splat(<L::Scalar as Real>::ZERO);
+    let one = L::splat(<L::Scalar as Real>::ONE);
+    let min_positive = L::splat(<L::Scalar as Real>::MIN_POSITIVE);
+    let infinity = L::splat(<L::Scalar as Real>::INFINITY);
+
+    let tiny = x.lt(min_positive);
+    let shift = L::splat(subnormal_scale_log2);
+    let scaled = L::select(tiny, x * one.scale_pow2(shift), x);
+    let (e, m) = scaled.exponent_mantissa();
+    let e = L::select(tiny, e - shift, e);
+    let high = L::splat(<L::Scalar as Real>::SQRT_2).le(m);
+    let m = L::select(high, m * L::splat(<L::Scalar as Real>::HALF), m);
+    let e = L::select(high, e + one, e);
+    let t = m - one;
+    let log2_x = L::mul_add(t, horner(t, &poly.log2), e);
+
+    let y = log2_x * L::splat(alpha);
+    let k = y.round_int();
+    let f = y - k;
+    let p = L::mul_add(f, horner(f, &poly.exp2), one);
+    let result = p.scale_pow2(k);
+
+    let max_y = L::splat(<L::Scalar as Real>::MAX_EXP_POW2);
+    let result = L::select(y.lt(L::splat(y_min)), zero, result);
+    let result = L::select(y.lt(max_y), result, infinity);
+    let result = L::select(x.le(zero), zero, result);
+    // NaN and +∞ pass through unchanged.
+    L::select(x.lt(infinity), result, x)
+}
+
+/// `x^n` for integral `n ∈ [1, 128]` by repeated squaring, bases whose
+/// result would be below `2^−126` flushed to 0 first (so no intermediate is
+/// subnormal).
+#[inline(always)]
+fn pow_integer_f32<L: Lane<Scalar = f32>>(x: L, n: u32) -> L {
+    let zero = L::splat(0.0);
+    // x^n < 2^-126 ⟺ x < 2^(-126/n); the threshold is rounded up so that no
+    // surviving base underflows.
+    let threshold = <f32 as Real>::exp2(-126.0 / n as f32) * (1.0 + 4.0 * f32::EPSILON);
+    let base = L::select(x.lt(L::splat(threshold)), zero, x);
+    let mut result = L::splat(1.0);
+    let mut square = base;
+    let mut bits = n;
+    loop {
+        if bits & 1 == 1 {
+            result = result * square;
+        }
+        bits >>= 1;
+        if bits == 0 {
+            break;
+        }
+        square = square * square;
+    }
+    // NaN, +∞ and out-of-domain values follow IEEE multiplication.
+    L::select(x.lt(L::splat(f32::INFINITY)), result, x)
+}
+
+/// Fast tier, `f32` lanes. See the [module docs](self).
+#[inline(always)]
+pub(crate) fn fast_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
+    if alpha == 0.0 {
+        return L::splat(1.0);
+    }
+    if alpha <= 128.0 && alpha == <f32 as Lane>::round_int(alpha) {
+        return pow_integer_f32(x, alpha as u32);
+    }
+    pow_poly(x, alpha, &FAST_F32, 24.0, -126.0)
+}
+
+/// Accurate tier, `f32` lanes: the algorithm in `f64`, rounded once.
+#[inline(always)]
+pub(crate) fn accurate_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
+    if alpha == 0.0 {
+        return L::splat(1.0);
+    }
+    let alpha = f64::from(alpha);
+    x.map_wide(|wide| {
+        // Flush in f64 on the result itself, so that the f32 conversion never
+        // produces a subnormal (a slow path on x86) and the boundary is exact.
+        let r = pow_poly(wide, alpha, &ACCURATE_F64, 0.0, -127.0);
+        let min_normal_f32 = <L::Wide as Lane>::splat(f64::from(f32::MIN_POSITIVE));
+        <L::Wide as Lane>::select(r.lt(min_normal_f32), <L::Wide as Lane>::splat(0.0), r)
+    })
+}
+
+/// Fast tier, `f64` lanes: the accurate polynomials in `f64`.
+#[inline(always)]
+pub(crate) fn fast_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64) -> L {
+    if alpha == 0.0 {
+        return L::splat(1.0);
+    }
+    pow_poly(x, alpha, &ACCURATE_F64, 54.0, -1022.0)
+}
+
+/// Accurate tier, `f64` lanes: `pow` lane by lane, results below
+/// `2^−1022` flushed to 0 like every other path.
+#[inline(always)]
+pub(crate) fn accurate_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64) -> L {
+    if alpha == 0.0 {
+        return L::splat(1.0);
+    }
+    x.map_lanes(|s| {
+        let r = Real::powf(s, alpha);
+        if r < f64::MIN_POSITIVE {
+            0.0
+        } else {
+            r
+        }
+    })
+}
