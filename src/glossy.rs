@@ -77,12 +77,18 @@ macro_rules! glossy_model {
                 self.k_a
             }
 
-            #[inline]
-            fn light_terms(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T, light_diffuse: T, light_specular: T) -> (T, T) {
-                let c = $crate::model::cosines(n_dot_l, n_dot_v, l_dot_v);
+            #[inline(always)]
+            fn light_terms_with<L: $crate::Lane<Scalar = T>>(
+                &self,
+                c: $crate::Cosines<L>,
+                light_diffuse: T,
+                light_specular: T,
+                pow: impl Fn(L, T) -> L,
+            ) -> (L, L) {
+                let alpha = self.shininess;
                 (
-                    kernel::diffuse(n_dot_l, self.k_d * light_diffuse),
-                    $specular(c, self.k_s * light_specular, |x| $crate::Real::powf(x, self.shininess)),
+                    $crate::kernel::diffuse(c.n_dot_l, L::splat(self.k_d * light_diffuse)),
+                    $specular(c, L::splat(self.k_s * light_specular), |x| pow(x, alpha)),
                 )
             }
         }

@@ -12,11 +12,17 @@
 
 use crate::lane::Lane;
 
-/// `N·L`, `N·V` and `L·V` of one sample (or one per lane).
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Cosines<L> {
+/// The cosines `N·L`, `N·V` and `L·V` of one sample (or one per lane).
+///
+/// For unit vectors every model in the crate is a function of these three
+/// alone; [`SoaVec3::cosines`](crate::SoaVec3::cosines) computes them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Cosines<L> {
+    /// `N·L`.
     pub n_dot_l: L,
+    /// `N·V`.
     pub n_dot_v: L,
+    /// `L·V`.
     pub l_dot_v: L,
 }
 

@@ -1,7 +1,8 @@
 //! Lambert's matte model: `I = k_a·I_a + k_d·i_d·max(N·L, 0)`.
 
 use crate::error::{non_negative, Error};
-use crate::kernel;
+use crate::kernel::{self, Cosines};
+use crate::lane::Lane;
 use crate::model::ShadingModel;
 use crate::real::Real;
 
@@ -69,15 +70,17 @@ impl<T: Real> ShadingModel<T> for Lambert<T> {
         self.k_a
     }
 
-    #[inline]
-    fn light_terms(
+    #[inline(always)]
+    fn light_terms_with<L: Lane<Scalar = T>>(
         &self,
-        n_dot_l: T,
-        _n_dot_v: T,
-        _l_dot_v: T,
+        c: Cosines<L>,
         light_diffuse: T,
         _light_specular: T,
-    ) -> (T, T) {
-        (kernel::diffuse(n_dot_l, self.k_d * light_diffuse), T::ZERO)
+        _pow: impl Fn(L, T) -> L,
+    ) -> (L, L) {
+        (
+            kernel::diffuse(c.n_dot_l, L::splat(self.k_d * light_diffuse)),
+            L::splat(T::ZERO),
+        )
     }
 }

@@ -72,8 +72,10 @@ mod model;
 mod phong;
 pub mod pow;
 mod real;
+mod soa;
 mod vector;
 pub mod verify;
+pub mod wide;
 
 pub use crate::blinn_phong::BlinnPhong;
 pub use crate::brdf::{
@@ -81,6 +83,7 @@ pub use crate::brdf::{
 };
 pub use crate::error::Error;
 pub use crate::frame::{angle_between, spherical_direction, Frame};
+pub use crate::kernel::Cosines;
 pub use crate::lambert::Lambert;
 pub use crate::lane::Lane;
 pub use crate::light::{ColoredLight, Light, SurfaceColor, Terms};
@@ -88,4 +91,5 @@ pub use crate::model::ShadingModel;
 pub use crate::phong::Phong;
 pub use crate::pow::PowTier;
 pub use crate::real::Real;
+pub use crate::soa::SoaVec3;
 pub use crate::vector::{half_vector, reflect, reflect_incident, DVec3, Vec3, Vec3A, Vector3};

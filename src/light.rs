@@ -3,6 +3,7 @@
 use core::ops::Add;
 
 use crate::error::{non_negative, Error};
+use crate::lane::Lane;
 use crate::real::Real;
 use crate::vector::{debug_assert_unit, Vector3};
 
@@ -100,7 +101,7 @@ pub struct Terms<T> {
     pub specular: T,
 }
 
-impl<T: Real> Terms<T> {
+impl<T: Lane> Terms<T> {
     /// `ambient + diffuse + specular`, summed in that order (error ≤ 1 ULP
     /// of the total on top of the terms' own).
     #[inline]
@@ -108,7 +109,9 @@ impl<T: Real> Terms<T> {
     pub fn total(&self) -> T {
         self.ambient + self.diffuse + self.specular
     }
+}
 
+impl<T: Real> Terms<T> {
     /// The RGB colour `ambient·colors.ambient + diffuse·colors.diffuse +
     /// specular·colors.specular` (component-wise; colours are linear RGB).
     ///
@@ -127,7 +130,7 @@ impl<T: Real> Terms<T> {
     }
 }
 
-impl<T: Real> Add for Terms<T> {
+impl<T: Lane> Add for Terms<T> {
     type Output = Self;
     #[inline]
     fn add(self, rhs: Self) -> Self {

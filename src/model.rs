@@ -1,8 +1,11 @@
 //! The interface every intensity model shares.
 
 use crate::kernel::Cosines;
+use crate::lane::Lane;
 use crate::light::{ColoredLight, Light, SurfaceColor, Terms};
+use crate::pow::PowTier;
 use crate::real::Real;
+use crate::soa::SoaVec3;
 use crate::vector::{debug_assert_unit, Vector3};
 
 /// An intensity (paper-form) shading model: [`Lambert`](crate::Lambert),
@@ -30,8 +33,22 @@ pub trait ShadingModel<T: Real>: Copy {
     #[must_use]
     fn ambient_coefficient(&self) -> T;
 
-    /// The `(diffuse, specular)` terms of one light from the three cosines.
+    /// The `(diffuse, specular)` terms of one light from the three cosines,
+    /// on any lanes, with `pow(x, α)` supplied: the kernel every
+    /// evaluation path calls.
     #[doc(hidden)]
+    #[must_use]
+    fn light_terms_with<L: Lane<Scalar = T>>(
+        &self,
+        c: Cosines<L>,
+        light_diffuse: T,
+        light_specular: T,
+        pow: impl Fn(L, T) -> L,
+    ) -> (L, L);
+
+    /// The `(diffuse, specular)` terms of one scalar sample, `pow` from libm.
+    #[doc(hidden)]
+    #[inline]
     #[must_use]
     fn light_terms(
         &self,
@@ -40,7 +57,42 @@ pub trait ShadingModel<T: Real>: Copy {
         l_dot_v: T,
         light_diffuse: T,
         light_specular: T,
-    ) -> (T, T);
+    ) -> (T, T) {
+        self.light_terms_with(
+            cosines(n_dot_l, n_dot_v, l_dot_v),
+            light_diffuse,
+            light_specular,
+            Real::powf,
+        )
+    }
+
+    /// The separate terms of one light for `L::LANES` samples at once (the
+    /// wide types of [`crate::wide`]), `pow` in the given [`PowTier`].
+    ///
+    /// Same formula and special values as [`terms`](Self::terms); the error
+    /// bound is the tier's (see [`crate::pow`]) on top of the scalar one.
+    #[inline]
+    #[must_use]
+    fn terms_wide<L: Lane<Scalar = T>>(
+        &self,
+        ambient: T,
+        n: SoaVec3<L>,
+        v: SoaVec3<L>,
+        light: &Light<T>,
+        tier: PowTier,
+    ) -> Terms<L> {
+        let c = n.cosines(SoaVec3::splat(light.direction()), v);
+        let (d, s) = (light.diffuse(), light.specular());
+        let (diffuse, specular) = match tier {
+            PowTier::Accurate => self.light_terms_with(c, d, s, L::pow_accurate),
+            PowTier::Fast => self.light_terms_with(c, d, s, L::pow_fast),
+        };
+        Terms {
+            ambient: L::splat(self.ambient_coefficient() * ambient),
+            diffuse,
+            specular,
+        }
+    }
 
     /// The separate terms for one light.
     ///

@@ -349,7 +349,8 @@ fn push_pieces(breaks: &mut [f64; 12], count: &mut usize, a: f64, b: f64) {
 /// > 0`. `V` below the horizon is allowed (the crate's BRDFs are then 0). A
 /// NaN from the BRDF stops the refinement and gives NaN `value` and `error`
 /// with `converged = false`. Cost: `225·(#start + 2·#bisections)` BRDF
-/// evaluations, at most 395 775; typically a few ms at `tolerance = 10⁻⁶`.
+/// evaluations (at most `450·MAX_REGIONS − 225·128 = 421 200`); typically
+/// 30 000 to 60 000, a few ms, at `tolerance = 10⁻⁶`.
 /// Uses about 64 KiB of stack and no heap.
 ///
 /// ```
@@ -610,9 +611,15 @@ pub struct EnergyReport {
     pub max_albedo: Albedo,
     /// The incidence angle `θ_V` (radians, from `N`) where it was found.
     pub at_theta: f64,
-    /// `true` if `value + error ≤ 1` at **every** angle checked (not only at
-    /// the maximum). Relies on the error estimates, see
-    /// [`directional_albedo`]; check `max_albedo.converged` too.
+    /// `true` if `value ≤ 1 + error` at **every** angle checked (not only at
+    /// the maximum): no albedo exceeds 1 by more than its error estimate, so
+    /// the BRDF is consistent with energy conservation at the quadrature's
+    /// resolution. A BRDF exactly at the limit (`k_d + k_s = 1` for modified
+    /// Phong, where `ρ(0°) = 1`) passes; a gain smaller than the error goes
+    /// unnoticed, so choose `tolerance` below the gain you care about. For a
+    /// strict margin check `max_albedo.value + max_albedo.error ≤ 1`
+    /// yourself. `false` if some albedo was NaN. Relies on the error
+    /// estimates, see [`directional_albedo`]; check `max_albedo.converged`.
     pub conserves: bool,
 }
 
@@ -645,13 +652,13 @@ pub fn energy(brdf: &impl Brdf<f64>, n: DVec3, angles: usize, tolerance: f64) ->
     let mut report = EnergyReport {
         max_albedo: first,
         at_theta: 0.0,
-        conserves: first.value + first.error <= 1.0,
+        conserves: first.value <= 1.0 + first.error,
     };
     for k in 1..angles {
         let theta = last * (k as f64) / ((angles - 1) as f64);
         let albedo = directional_albedo(brdf, n, frame.direction(theta, 0.0), tolerance);
         // NaN compares false, so a NaN albedo makes `conserves` false.
-        report.conserves &= albedo.value + albedo.error <= 1.0;
+        report.conserves &= albedo.value <= 1.0 + albedo.error;
         // Keep the first NaN, else the largest value.
         if !report.max_albedo.value.is_nan()
             && (albedo.value.is_nan() || albedo.value > report.max_albedo.value)
