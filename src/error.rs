@@ -35,6 +35,11 @@ pub enum Error {
         /// The largest directional albedo the parameters reach, `k_d + g·k_s`.
         albedo: f64,
     },
+    /// The requested SIMD backend is not supported by this CPU, OS or target.
+    BackendUnavailable {
+        /// The backend's name ([`Backend::name`](crate::simd::Backend::name)).
+        backend: &'static str,
+    },
     /// Two slices that must have the same length do not.
     LengthMismatch {
         /// The argument whose length differs.
@@ -57,6 +62,10 @@ impl fmt::Display for Error {
             Self::EnergyGain { k_d, k_s, albedo } => write!(
                 f,
                 "parameters `k_d` = {k_d}, `k_s` = {k_s} gain energy: the directional albedo reaches {albedo} > 1"
+            ),
+            Self::BackendUnavailable { backend } => write!(
+                f,
+                "backend `{backend}` is not supported by this CPU, OS or target"
             ),
             Self::LengthMismatch {
                 name,

@@ -72,6 +72,7 @@ mod model;
 mod phong;
 pub mod pow;
 mod real;
+pub mod simd;
 mod soa;
 mod vector;
 pub mod verify;

@@ -22,6 +22,7 @@ mod sealed {
 pub trait Real:
     sealed::Sealed
     + Lane<Scalar = Self, Mask = bool>
+    + crate::simd::Dispatch
     + Copy
     + Debug
     + Display

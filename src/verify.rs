@@ -136,10 +136,11 @@ pub struct Albedo {
     /// 15 × 15-point Kronrod cubatures over all rectangles.
     pub value: f64,
     /// The estimated absolute error of [`value`](Self::value): the sum over
-    /// the rectangles of the QUADPACK-transformed difference between the
-    /// Kronrod and Gauss cubatures, plus an allowance for f64 rounding. An
-    /// estimate, not a guaranteed bound; see [`directional_albedo`] for when
-    /// it can be optimistic. NaN if the BRDF returned NaN.
+    /// the rectangles of `|K⊗K − G⊗G|`, the difference between the Kronrod
+    /// and the embedded Gauss cubature, each at least an allowance for f64
+    /// rounding. An estimate, not a guaranteed bound; see
+    /// [`directional_albedo`] for when it can be optimistic. NaN if the BRDF
+    /// returned NaN.
     pub error: f64,
     /// How many times `Brdf::eval` was called (225 per rectangle evaluated).
     pub evaluations: u64,
@@ -157,7 +158,7 @@ struct Region {
     phi: [f64; 2],
     /// K15 ⊗ K15.
     value: f64,
-    /// The transformed error estimate of `value`.
+    /// The error estimate of `value`, `|K⊗K − G⊗G|` (at least the rounding).
     error: f64,
     /// `|K⊗K − G⊗K|`: how much of the raw error comes from the θ direction.
     error_theta: f64,
@@ -198,82 +199,57 @@ impl<B: Brdf<f64>> Integrand<'_, B> {
         }
 
         let Frame { t, b, n } = self.frame;
-        let mut values = [[0.0; 15]; 15];
-        // Row sums (over φ) with the Kronrod and the Gauss weights.
+        // Row sums (over φ) with the Kronrod and the Gauss weights, and of |g|.
         let mut row_k = [0.0; 15];
         let mut row_g = [0.0; 15];
+        let mut row_abs = [0.0; 15];
         for i in 0..15 {
             let th = c_theta + h_theta * NODES[i];
             let (s, c) = (Real::sin(th), Real::cos(th));
             let jacobian = s * c; // cos θ from N·L, sin θ from dω = sin θ dθ dφ
-            let (mut rk, mut rg) = (0.0, 0.0);
+            let (mut rk, mut rg, mut ra) = (0.0, 0.0, 0.0);
             for j in 0..15 {
                 let l = t * (s * cos_phi[j]) + b * (s * sin_phi[j]) + n * c;
                 let g = self.brdf.eval(n, l, self.v) * jacobian;
-                values[i][j] = g;
                 rk += W_KRONROD[j] * g;
                 rg += W_GAUSS[j] * g;
+                ra += W_KRONROD[j] * Real::abs(g);
             }
             row_k[i] = rk;
             row_g[i] = rg;
+            row_abs[i] = ra;
         }
 
-        let (mut kk, mut gk, mut kg, mut gg) = (0.0, 0.0, 0.0, 0.0);
+        let (mut kk, mut gk, mut kg, mut gg, mut abs) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for i in 0..15 {
             kk += W_KRONROD[i] * row_k[i];
             gk += W_GAUSS[i] * row_k[i];
             kg += W_KRONROD[i] * row_g[i];
             gg += W_GAUSS[i] * row_g[i];
-        }
-        // QUADPACK's resabs and resasc: the K15 ⊗ K15 integrals of |g| and of
-        // |g − mean|. The weights of each rule sum to 2, so to 4 in 2D.
-        let mean = kk * 0.25;
-        let (mut res_abs, mut res_asc) = (0.0, 0.0);
-        for i in 0..15 {
-            let (mut ra, mut rs) = (0.0, 0.0);
-            for j in 0..15 {
-                let g = values[i][j];
-                ra += W_KRONROD[j] * Real::abs(g);
-                rs += W_KRONROD[j] * Real::abs(g - mean);
-            }
-            res_abs += W_KRONROD[i] * ra;
-            res_asc += W_KRONROD[i] * rs;
+            abs += W_KRONROD[i] * row_abs[i];
         }
 
         let area = h_theta * h_phi;
-        let (value, res_abs, res_asc) = (kk * area, res_abs * area, res_asc * area);
-        let raw = Real::abs(kk - gg) * area;
         Region {
             theta,
             phi,
-            value,
-            error: quadpack_error(raw, res_abs, res_asc),
+            value: kk * area,
+            // The Gauss–Kronrod difference, but at least the rounding of
+            // the 225-term sums (QUADPACK's `50·ε·resabs`).
+            error: (Real::abs(kk - gg) * area).max(ROUNDING * abs * area),
             error_theta: Real::abs(kk - gk) * area,
             error_phi: Real::abs(kk - kg) * area,
         }
     }
 }
 
-/// QUADPACK's transformation of the raw difference `|K − G|` into an error
-/// estimate (`qk15.f`): `resasc·min(1, (200·|K − G|/resasc)^1.5)`, at least
-/// `50·ε·resabs` (the f64 rounding of the sums).
-fn quadpack_error(raw: f64, res_abs: f64, res_asc: f64) -> f64 {
-    let mut error = raw;
-    if res_asc != 0.0 && error != 0.0 {
-        let r = 200.0 * error / res_asc;
-        let scale = r * <f64 as Real>::sqrt_real(r);
-        error = res_asc * if scale < 1.0 { scale } else { 1.0 };
-    }
-    if res_abs > f64::MIN_POSITIVE / (50.0 * f64::EPSILON) {
-        error = error.max(50.0 * f64::EPSILON * res_abs);
-    }
-    error
-}
+/// The relative rounding allowance per rectangle, QUADPACK's `50·ε`.
+const ROUNDING: f64 = 50.0 * f64::EPSILON;
 
 /// Appends the pieces `[a, b]` split into `ceil((b − a)/width)` equal parts
 /// (none if `b ≤ a`) to `breaks`, which holds `count` values ending in `a`.
 fn push_pieces(breaks: &mut [f64; 12], count: &mut usize, a: f64, b: f64) {
-    if !(b > a) {
+    if b <= a {
         return;
     }
     let mut pieces = 1;
@@ -322,36 +298,51 @@ fn push_pieces(breaks: &mut [f64; 12], count: &mut usize, a: f64, b: f64) {
 ///
 /// # Error estimate
 ///
-/// [`Albedo::error`] is the sum over the rectangles of QUADPACK's estimate
-/// `resasc·min(1, (200·|K⊗K − G⊗G|/resasc)^1.5)`, where `resasc` is the
-/// K15 ⊗ K15 integral of `|g − mean(g)|` over the rectangle, but at least
-/// `50·ε·resabs` (`resabs` the integral of `|g|`, `ε = 2⁻⁵²`) for f64
-/// rounding. It estimates `|value − ρ(V)|`; it is **not** a rigorous bound.
-/// It is conservative for smooth integrands (it measures the error of G7,
-/// which is far less accurate than the K15 value returned) and can be
-/// optimistic when:
+/// [`Albedo::error`] is the sum over the rectangles of `|K⊗K − G⊗G|`, each
+/// at least QUADPACK's rounding allowance `50·ε·resabs` (`resabs` the
+/// K15 ⊗ K15 integral of `|g|` over the rectangle, `ε = 2⁻⁵²`). It estimates
+/// `|value − ρ(V)|`; it is **not** a rigorous bound. (QUADPACK's further
+/// transformation `resasc·min(1, (200·|K − G|/resasc)^1.5)` is not applied:
+/// it inflates the estimate ~10× on the kink at the edge of a Phong lobe,
+/// `R·V = 0`, so that `n ≤ 1` lobes could not reach `10⁻⁸` within the
+/// budget, while the plain difference was still conservative there.)
 ///
+/// The difference measures the error of the Gauss rule, which is far less
+/// accurate than the Kronrod value returned, so for smooth integrands the
+/// estimate is very conservative: against references computed with a 20×
+/// larger budget, the true error of Phong and Blinn-Phong lobes with
+/// `n ≥ 3` was `10⁻²` to `10⁻⁸` of the estimate. It is tighter, and can be
+/// optimistic, when:
+///
+/// - the integrand is not smooth: where a Phong lobe is cut off (`R·V = 0`)
+///   `max(R·V, 0)^n` has a kink for `n = 1` and an infinite slope for
+///   `n < 1`; the true error was up to 0.45 of the estimate for
+///   `n ∈ [1, 2]` and up to 0.9 for `n = 0.5`, and such lobes converge
+///   slowly (`n = 0.1` does not reach `10⁻⁶` within the budget);
 /// - a feature narrower than the node spacing lies inside a rectangle away
-///   from its edges, so that both rules miss it alike (e.g. a lobe not in
-///   the plane of incidence, or much narrower than `1/√(10⁴)` rad);
-/// - the integrand has a discontinuity or kink (a cut-off lobe, `n ≤ 1`):
-///   convergence is then slow and the estimate less reliable;
-/// - `|K − G|` is tiny compared to `resasc` (below `1.25·10⁻⁷·resasc` the
-///   transformation makes the estimate smaller than `|K − G|`, trusting the
-///   Kronrod rule's higher degree).
+///   from its edges, so that both rules miss it alike (e.g. a narrow lobe
+///   that is not in the plane of incidence, or much narrower than
+///   `1/√(10⁴)` rad): then both the value and the estimate are wrong;
+/// - `K` and `G` agree by coincidence on some rectangle (rare, and only
+///   for integrands the rules do not resolve).
 ///
-/// The rounding allowance makes tolerances below about `10⁻¹³·ρ`
-/// unreachable (they exhaust the budget and report `converged = false`).
+/// The rounding allowances add up to `50·ε·∫|g| ≈ 1.1·10⁻¹⁴·ρ` for a
+/// non-negative BRDF, so smaller tolerances are unreachable (they exhaust
+/// the budget and report `converged = false`).
 ///
 /// # Preconditions and cost
 ///
-/// `n` and `v` unit (checked in `Brdf::eval` by `debug_assert!`), `tolerance
-/// > 0`. `V` below the horizon is allowed (the crate's BRDFs are then 0). A
-/// NaN from the BRDF stops the refinement and gives NaN `value` and `error`
-/// with `converged = false`. Cost: `225·(#start + 2·#bisections)` BRDF
-/// evaluations (at most `450·MAX_REGIONS − 225·128 = 421 200`); typically
-/// 30 000 to 60 000, a few ms, at `tolerance = 10⁻⁶`.
-/// Uses about 64 KiB of stack and no heap.
+/// Preconditions: `n` and `v` unit (checked in `Brdf::eval` by
+/// `debug_assert!`), `tolerance > 0` (absolute, in units of albedo). `V`
+/// below the horizon is allowed (the crate's BRDFs are then 0). A NaN from
+/// the BRDF, or a NaN tolerance, stops the refinement; a NaN integrand gives
+/// NaN `value` and `error` with `converged = false`. Never panics.
+///
+/// Cost: `225·(#start + 2·#bisections)` BRDF evaluations, at most
+/// `450·MAX_REGIONS − 225·128 = 421 200`. For smooth lobes at `tolerance =
+/// 10⁻⁶` to `10⁻⁸`, 30 000 to 55 000 (about 1–2 ms) from `n = 0` to `10⁴`;
+/// kinked ones (`n ≤ 1` Phong) need up to the whole budget. Uses about
+/// 64 KiB of stack and no heap.
 ///
 /// ```
 /// use shading::verify::directional_albedo;
@@ -385,14 +376,8 @@ pub fn directional_albedo(brdf: &impl Brdf<f64>, n: DVec3, v: DVec3, tolerance: 
     let integrand = Integrand { brdf, frame, v };
 
     // The starting grid: θ lines at the mirror direction's θ_V, pieces ≤ π/16.
-    let clamped = if n_dot_v > 1.0 {
-        1.0
-    } else if n_dot_v < -1.0 {
-        -1.0
-    } else {
-        n_dot_v
-    };
-    let theta_v = Real::acos(clamped);
+    // NaN stays NaN and fails the tests below: no θ_V line then.
+    let theta_v = Real::acos(n_dot_v.clamp(-1.0, 1.0));
     let mut breaks = [0.0; 12];
     let mut count = 1; // breaks[0] = 0
     if theta_v > 0.0 && theta_v < FRAC_PI_2 {
@@ -431,8 +416,12 @@ pub fn directional_albedo(brdf: &impl Brdf<f64>, n: DVec3, v: DVec3, tolerance: 
                 worst = k;
             }
         }
-        // NaN compares false: a NaN integrand stops here.
-        if !(total_error > tolerance) || used == MAX_REGIONS {
+        // A NaN integrand (or tolerance) stops here.
+        if total_error <= tolerance
+            || total_error.is_nan()
+            || tolerance.is_nan()
+            || used == MAX_REGIONS
+        {
             break;
         }
         let Region {

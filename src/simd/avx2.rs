@@ -1,0 +1,349 @@
+//! The AVX2 + FMA backend: 8 `f32` / 4 `f64` lanes, fused `mul_add`.
+//!
+//! # Safety invariant
+//!
+//! Values of this module's lane types are only created inside
+//! [`run_f32`] / [`run_f64`], which enter the `#[target_feature]` functions
+//! only after run-time detection (or the build's target features) confirmed
+//! AVX2 and FMA. Every `unsafe` block below relies on that alone: the
+//! intrinsics are otherwise plain value operations.
+
+use core::arch::x86_64::*;
+use core::ops::{Add, BitOr, Div, Mul, Sub};
+
+use crate::lane::{sealed, Lane};
+use crate::simd::Job;
+
+cpufeatures::new!(avx2_fma, "avx2", "fma");
+
+/// `true` if this CPU and OS support AVX2 and FMA (cached; no CPUID when
+/// the build enables both).
+#[inline]
+pub(crate) fn available() -> bool {
+    avx2_fma::get()
+}
+
+/// Evaluates AVX2/FMA intrinsics.
+macro_rules! avx2 {
+    ($e:expr) => {
+        // SAFETY: the module's safety invariant: these lane values exist only
+        // after AVX2 and FMA were detected, so the CPU has the instructions.
+        unsafe { $e }
+    };
+}
+
+/// 8 `f32` lanes in a YMM register.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct F32x8(__m256);
+/// 4 `f64` lanes in a YMM register.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct F64x4(__m256d);
+/// A lane mask of [`F32x8`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct M32x8(__m256);
+/// A lane mask of [`F64x4`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct M64x4(__m256d);
+
+macro_rules! ops {
+    ($t:ident, $m:ident, $or:ident, $add:ident, $sub:ident, $mul:ident, $div:ident) => {
+        impl Add for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn add(self, rhs: Self) -> Self {
+                avx2!(Self($add(self.0, rhs.0)))
+            }
+        }
+        impl Sub for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn sub(self, rhs: Self) -> Self {
+                avx2!(Self($sub(self.0, rhs.0)))
+            }
+        }
+        impl Mul for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn mul(self, rhs: Self) -> Self {
+                avx2!(Self($mul(self.0, rhs.0)))
+            }
+        }
+        impl Div for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn div(self, rhs: Self) -> Self {
+                avx2!(Self($div(self.0, rhs.0)))
+            }
+        }
+        impl BitOr for $m {
+            type Output = Self;
+            #[inline(always)]
+            fn bitor(self, rhs: Self) -> Self {
+                avx2!(Self($or(self.0, rhs.0)))
+            }
+        }
+        impl sealed::Sealed for $t {}
+    };
+}
+
+ops!(
+    F32x8,
+    M32x8,
+    _mm256_or_ps,
+    _mm256_add_ps,
+    _mm256_sub_ps,
+    _mm256_mul_ps,
+    _mm256_div_ps
+);
+ops!(
+    F64x4,
+    M64x4,
+    _mm256_or_pd,
+    _mm256_add_pd,
+    _mm256_sub_pd,
+    _mm256_mul_pd,
+    _mm256_div_pd
+);
+
+const ROUND_NEAREST: i32 = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+
+impl Lane for F32x8 {
+    type Scalar = f32;
+    type Mask = M32x8;
+    type Wide = F64x4;
+    const LANES: usize = 8;
+
+    #[inline(always)]
+    fn splat(value: f32) -> Self {
+        avx2!(Self(_mm256_set1_ps(value)))
+    }
+    #[inline(always)]
+    fn load(values: &[f32]) -> Self {
+        let values = &values[..8];
+        // SAFETY: `values` has exactly 8 elements, `loadu` is unaligned, and
+        // AVX is present (module invariant).
+        Self(unsafe { _mm256_loadu_ps(values.as_ptr()) })
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f32]) {
+        let out = &mut out[..8];
+        // SAFETY: `out` has exactly 8 elements, `storeu` is unaligned, and
+        // AVX is present (module invariant).
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn mul_add(a: Self, b: Self, c: Self) -> Self {
+        avx2!(Self(_mm256_fmadd_ps(a.0, b.0, c.0)))
+    }
+    #[inline(always)]
+    fn le(self, rhs: Self) -> M32x8 {
+        avx2!(M32x8(_mm256_cmp_ps::<_CMP_LE_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> M32x8 {
+        avx2!(M32x8(_mm256_cmp_ps::<_CMP_LT_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn select(mask: M32x8, if_true: Self, if_false: Self) -> Self {
+        avx2!(Self(_mm256_blendv_ps(if_false.0, if_true.0, mask.0)))
+    }
+    #[inline(always)]
+    fn max0(self) -> Self {
+        avx2!(Self(_mm256_max_ps(_mm256_setzero_ps(), self.0)))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        avx2!(Self(_mm256_sqrt_ps(self.0)))
+    }
+    #[inline(always)]
+    fn round_int(self) -> Self {
+        avx2!(Self(_mm256_round_ps::<ROUND_NEAREST>(self.0)))
+    }
+    #[inline(always)]
+    fn exponent_mantissa(self) -> (Self, Self) {
+        avx2!({
+            let bits = _mm256_castps_si256(self.0);
+            let biased = _mm256_srli_epi32::<23>(bits);
+            let e = _mm256_cvtepi32_ps(_mm256_sub_epi32(biased, _mm256_set1_epi32(127)));
+            let m = _mm256_or_si256(
+                _mm256_and_si256(bits, _mm256_set1_epi32(0x007f_ffff)),
+                _mm256_set1_epi32(0x3f80_0000),
+            );
+            (Self(e), Self(_mm256_castsi256_ps(m)))
+        })
+    }
+    #[inline(always)]
+    fn scale_pow2(self, k: Self) -> Self {
+        avx2!({
+            let k_bits = _mm256_slli_epi32::<23>(_mm256_cvtps_epi32(k.0));
+            Self(_mm256_castsi256_ps(_mm256_add_epi32(
+                _mm256_castps_si256(self.0),
+                k_bits,
+            )))
+        })
+    }
+    #[inline(always)]
+    fn map_wide(self, f: impl Fn(F64x4) -> F64x4) -> Self {
+        let (lo, hi) = avx2!((
+            F64x4(_mm256_cvtps_pd(_mm256_castps256_ps128(self.0))),
+            F64x4(_mm256_cvtps_pd(_mm256_extractf128_ps::<1>(self.0))),
+        ));
+        let (lo, hi) = (f(lo), f(hi));
+        avx2!(Self(_mm256_set_m128(
+            _mm256_cvtpd_ps(hi.0),
+            _mm256_cvtpd_ps(lo.0)
+        )))
+    }
+    #[inline(always)]
+    fn map_lanes(self, f: impl Fn(f32) -> f32) -> Self {
+        let mut lanes = [0.0; 8];
+        self.store(&mut lanes);
+        Self::load(&lanes.map(f))
+    }
+    #[inline(always)]
+    fn pow_accurate(self, exponent: f32) -> Self {
+        crate::pow::accurate_f32(self, exponent)
+    }
+    #[inline(always)]
+    fn pow_fast(self, exponent: f32) -> Self {
+        crate::pow::fast_f32(self, exponent)
+    }
+}
+
+/// `2^52 + 2^51`, see the SSE2 backend.
+const INT_MAGIC_F64: f64 = 6_755_399_441_055_744.0;
+/// `2^52`.
+const TWO_52: f64 = 4_503_599_627_370_496.0;
+
+impl Lane for F64x4 {
+    type Scalar = f64;
+    type Mask = M64x4;
+    type Wide = F64x4;
+    const LANES: usize = 4;
+
+    #[inline(always)]
+    fn splat(value: f64) -> Self {
+        avx2!(Self(_mm256_set1_pd(value)))
+    }
+    #[inline(always)]
+    fn load(values: &[f64]) -> Self {
+        let values = &values[..4];
+        // SAFETY: `values` has exactly 4 elements, `loadu` is unaligned, and
+        // AVX is present (module invariant).
+        Self(unsafe { _mm256_loadu_pd(values.as_ptr()) })
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f64]) {
+        let out = &mut out[..4];
+        // SAFETY: `out` has exactly 4 elements, `storeu` is unaligned, and
+        // AVX is present (module invariant).
+        unsafe { _mm256_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn mul_add(a: Self, b: Self, c: Self) -> Self {
+        avx2!(Self(_mm256_fmadd_pd(a.0, b.0, c.0)))
+    }
+    #[inline(always)]
+    fn le(self, rhs: Self) -> M64x4 {
+        avx2!(M64x4(_mm256_cmp_pd::<_CMP_LE_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> M64x4 {
+        avx2!(M64x4(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn select(mask: M64x4, if_true: Self, if_false: Self) -> Self {
+        avx2!(Self(_mm256_blendv_pd(if_false.0, if_true.0, mask.0)))
+    }
+    #[inline(always)]
+    fn max0(self) -> Self {
+        avx2!(Self(_mm256_max_pd(_mm256_setzero_pd(), self.0)))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        avx2!(Self(_mm256_sqrt_pd(self.0)))
+    }
+    #[inline(always)]
+    fn round_int(self) -> Self {
+        avx2!(Self(_mm256_round_pd::<ROUND_NEAREST>(self.0)))
+    }
+    #[inline(always)]
+    fn exponent_mantissa(self) -> (Self, Self) {
+        avx2!({
+            let bits = _mm256_castpd_si256(self.0);
+            let biased = _mm256_or_si256(
+                _mm256_srli_epi64::<52>(bits),
+                _mm256_castpd_si256(_mm256_set1_pd(TWO_52)),
+            );
+            let e = _mm256_sub_pd(_mm256_castsi256_pd(biased), _mm256_set1_pd(TWO_52 + 1023.0));
+            let m = _mm256_or_si256(
+                _mm256_and_si256(bits, _mm256_set1_epi64x(0x000f_ffff_ffff_ffff)),
+                _mm256_set1_epi64x(0x3ff0_0000_0000_0000),
+            );
+            (Self(e), Self(_mm256_castsi256_pd(m)))
+        })
+    }
+    #[inline(always)]
+    fn scale_pow2(self, k: Self) -> Self {
+        avx2!({
+            let magic = _mm256_set1_pd(INT_MAGIC_F64);
+            let k_int = _mm256_sub_epi64(
+                _mm256_castpd_si256(_mm256_add_pd(k.0, magic)),
+                _mm256_castpd_si256(magic),
+            );
+            let k_bits = _mm256_slli_epi64::<52>(k_int);
+            Self(_mm256_castsi256_pd(_mm256_add_epi64(
+                _mm256_castpd_si256(self.0),
+                k_bits,
+            )))
+        })
+    }
+    #[inline(always)]
+    fn map_wide(self, f: impl Fn(F64x4) -> F64x4) -> Self {
+        f(self)
+    }
+    #[inline(always)]
+    fn map_lanes(self, f: impl Fn(f64) -> f64) -> Self {
+        let mut lanes = [0.0; 4];
+        self.store(&mut lanes);
+        Self::load(&lanes.map(f))
+    }
+    #[inline(always)]
+    fn pow_accurate(self, exponent: f64) -> Self {
+        crate::pow::accurate_f64(self, exponent)
+    }
+    #[inline(always)]
+    fn pow_fast(self, exponent: f64) -> Self {
+        crate::pow::fast_f64(self, exponent)
+    }
+}
+
+#[target_feature(enable = "avx2,fma")]
+fn run_f32_enabled<J: Job<f32>>(job: J) -> J::Output {
+    job.run::<F32x8>()
+}
+
+#[target_feature(enable = "avx2,fma")]
+fn run_f64_enabled<J: Job<f64>>(job: J) -> J::Output {
+    job.run::<F64x4>()
+}
+
+/// Runs `job` on 8 `f32` lanes (or gives it back without AVX2 and FMA.
+#[inline]
+pub(crate) fn run_f32<J: Job<f32>>(job: J) -> Result<J::Output, J> {
+    if !available() {
+        return Err(job);
+    }
+    // SAFETY: AVX2 and FMA were just detected.
+    Ok(unsafe { run_f32_enabled(job) })
+}
+
+/// Runs `job` on 4 `f64` lanes (or gives it back without AVX2 and FMA.
+#[inline]
+pub(crate) fn run_f64<J: Job<f64>>(job: J) -> Result<J::Output, J> {
+    if !available() {
+        return Err(job);
+    }
+    // SAFETY: AVX2 and FMA were just detected.
+    Ok(unsafe { run_f64_enabled(job) })
+}

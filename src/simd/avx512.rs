@@ -1,0 +1,334 @@
+//! The AVX-512F backend: 16 `f32` / 8 `f64` lanes in ZMM registers, mask
+//! registers for compares, `getexp`/`getmant`/`scalef` for the exponent work.
+//!
+//! Explicit intrinsics keep 512-bit vectors: LLVM's tuning for this CPU
+//! prefers 256-bit ones when auto-vectorizing, even inside
+//! `#[target_feature(enable = "avx512f")]` functions. Every operation is
+//! exact or correctly rounded like its AVX2 counterpart (and `mul_add`
+//! fuses likewise), so both backends agree bit for bit.
+//!
+//! # Safety invariant
+//!
+//! Values of this module's lane types are only created inside
+//! [`run_f32`] / [`run_f64`], which enter the `#[target_feature]` functions
+//! only after run-time detection (or the build's target features) confirmed
+//! AVX-512F (with the OS saving ZMM state). Every `unsafe` block below
+//! relies on that alone.
+
+use core::arch::x86_64::*;
+use core::ops::{Add, BitOr, Div, Mul, Sub};
+
+use crate::lane::{sealed, Lane};
+use crate::simd::Job;
+
+cpufeatures::new!(avx512f, "avx512f");
+
+/// `true` if this CPU and OS support AVX-512F (cached; no CPUID when the
+/// build enables it).
+#[inline]
+pub(crate) fn available() -> bool {
+    avx512f::get()
+}
+
+/// Evaluates AVX-512F intrinsics.
+macro_rules! avx512 {
+    ($e:expr) => {
+        // SAFETY: the module's safety invariant: these lane values exist only
+        // after AVX-512F was detected, so the CPU has the instructions.
+        unsafe { $e }
+    };
+}
+
+/// 16 `f32` lanes in a ZMM register.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct F32x16(__m512);
+/// 8 `f64` lanes in a ZMM register.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct F64x8(__m512d);
+/// A mask register of 16 lanes.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct M16(__mmask16);
+/// A mask register of 8 lanes.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct M8(__mmask8);
+
+impl BitOr for M16 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, rhs: Self) -> Self {
+        Self(self.0 | rhs.0)
+    }
+}
+
+impl BitOr for M8 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, rhs: Self) -> Self {
+        Self(self.0 | rhs.0)
+    }
+}
+
+macro_rules! ops {
+    ($t:ident, $add:ident, $sub:ident, $mul:ident, $div:ident) => {
+        impl Add for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn add(self, rhs: Self) -> Self {
+                avx512!(Self($add(self.0, rhs.0)))
+            }
+        }
+        impl Sub for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn sub(self, rhs: Self) -> Self {
+                avx512!(Self($sub(self.0, rhs.0)))
+            }
+        }
+        impl Mul for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn mul(self, rhs: Self) -> Self {
+                avx512!(Self($mul(self.0, rhs.0)))
+            }
+        }
+        impl Div for $t {
+            type Output = Self;
+            #[inline(always)]
+            fn div(self, rhs: Self) -> Self {
+                avx512!(Self($div(self.0, rhs.0)))
+            }
+        }
+        impl sealed::Sealed for $t {}
+    };
+}
+
+ops!(
+    F32x16,
+    _mm512_add_ps,
+    _mm512_sub_ps,
+    _mm512_mul_ps,
+    _mm512_div_ps
+);
+ops!(
+    F64x8,
+    _mm512_add_pd,
+    _mm512_sub_pd,
+    _mm512_mul_pd,
+    _mm512_div_pd
+);
+
+const ROUND_NEAREST: i32 = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+
+impl Lane for F32x16 {
+    type Scalar = f32;
+    type Mask = M16;
+    type Wide = F64x8;
+    const LANES: usize = 16;
+
+    #[inline(always)]
+    fn splat(value: f32) -> Self {
+        avx512!(Self(_mm512_set1_ps(value)))
+    }
+    #[inline(always)]
+    fn load(values: &[f32]) -> Self {
+        let values = &values[..16];
+        // SAFETY: `values` has exactly 16 elements, `loadu` is unaligned, and
+        // AVX-512F is present (module invariant).
+        Self(unsafe { _mm512_loadu_ps(values.as_ptr()) })
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f32]) {
+        let out = &mut out[..16];
+        // SAFETY: `out` has exactly 16 elements, `storeu` is unaligned, and
+        // AVX-512F is present (module invariant).
+        unsafe { _mm512_storeu_ps(out.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn mul_add(a: Self, b: Self, c: Self) -> Self {
+        avx512!(Self(_mm512_fmadd_ps(a.0, b.0, c.0)))
+    }
+    #[inline(always)]
+    fn le(self, rhs: Self) -> M16 {
+        avx512!(M16(_mm512_cmp_ps_mask::<_CMP_LE_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> M16 {
+        avx512!(M16(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn select(mask: M16, if_true: Self, if_false: Self) -> Self {
+        avx512!(Self(_mm512_mask_blend_ps(mask.0, if_false.0, if_true.0)))
+    }
+    #[inline(always)]
+    fn max0(self) -> Self {
+        avx512!(Self(_mm512_max_ps(_mm512_setzero_ps(), self.0)))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        avx512!(Self(_mm512_sqrt_ps(self.0)))
+    }
+    #[inline(always)]
+    fn round_int(self) -> Self {
+        avx512!(Self(_mm512_roundscale_ps::<ROUND_NEAREST>(self.0)))
+    }
+    #[inline(always)]
+    fn exponent_mantissa(self) -> (Self, Self) {
+        avx512!((
+            Self(_mm512_getexp_ps(self.0)),
+            Self(_mm512_getmant_ps::<_MM_MANT_NORM_1_2, _MM_MANT_SIGN_SRC>(
+                self.0
+            )),
+        ))
+    }
+    #[inline(always)]
+    fn scale_pow2(self, k: Self) -> Self {
+        avx512!(Self(_mm512_scalef_ps(self.0, k.0)))
+    }
+    #[inline(always)]
+    fn map_wide(self, f: impl Fn(F64x8) -> F64x8) -> Self {
+        let (lo, hi) = avx512!((
+            F64x8(_mm512_cvtps_pd(_mm512_castps512_ps256(self.0))),
+            F64x8(_mm512_cvtps_pd(_mm256_castpd_ps(
+                _mm512_extractf64x4_pd::<1>(_mm512_castps_pd(self.0))
+            ))),
+        ));
+        let (lo, hi) = (f(lo), f(hi));
+        avx512!({
+            let lo = _mm256_castps_pd(_mm512_cvtpd_ps(lo.0));
+            let hi = _mm256_castps_pd(_mm512_cvtpd_ps(hi.0));
+            Self(_mm512_castpd_ps(_mm512_insertf64x4::<1>(
+                _mm512_castpd256_pd512(lo),
+                hi,
+            )))
+        })
+    }
+    #[inline(always)]
+    fn map_lanes(self, f: impl Fn(f32) -> f32) -> Self {
+        let mut lanes = [0.0; 16];
+        self.store(&mut lanes);
+        Self::load(&lanes.map(f))
+    }
+    #[inline(always)]
+    fn pow_accurate(self, exponent: f32) -> Self {
+        crate::pow::accurate_f32(self, exponent)
+    }
+    #[inline(always)]
+    fn pow_fast(self, exponent: f32) -> Self {
+        crate::pow::fast_f32(self, exponent)
+    }
+}
+
+impl Lane for F64x8 {
+    type Scalar = f64;
+    type Mask = M8;
+    type Wide = F64x8;
+    const LANES: usize = 8;
+
+    #[inline(always)]
+    fn splat(value: f64) -> Self {
+        avx512!(Self(_mm512_set1_pd(value)))
+    }
+    #[inline(always)]
+    fn load(values: &[f64]) -> Self {
+        let values = &values[..8];
+        // SAFETY: `values` has exactly 8 elements, `loadu` is unaligned, and
+        // AVX-512F is present (module invariant).
+        Self(unsafe { _mm512_loadu_pd(values.as_ptr()) })
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f64]) {
+        let out = &mut out[..8];
+        // SAFETY: `out` has exactly 8 elements, `storeu` is unaligned, and
+        // AVX-512F is present (module invariant).
+        unsafe { _mm512_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn mul_add(a: Self, b: Self, c: Self) -> Self {
+        avx512!(Self(_mm512_fmadd_pd(a.0, b.0, c.0)))
+    }
+    #[inline(always)]
+    fn le(self, rhs: Self) -> M8 {
+        avx512!(M8(_mm512_cmp_pd_mask::<_CMP_LE_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> M8 {
+        avx512!(M8(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn select(mask: M8, if_true: Self, if_false: Self) -> Self {
+        avx512!(Self(_mm512_mask_blend_pd(mask.0, if_false.0, if_true.0)))
+    }
+    #[inline(always)]
+    fn max0(self) -> Self {
+        avx512!(Self(_mm512_max_pd(_mm512_setzero_pd(), self.0)))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        avx512!(Self(_mm512_sqrt_pd(self.0)))
+    }
+    #[inline(always)]
+    fn round_int(self) -> Self {
+        avx512!(Self(_mm512_roundscale_pd::<ROUND_NEAREST>(self.0)))
+    }
+    #[inline(always)]
+    fn exponent_mantissa(self) -> (Self, Self) {
+        avx512!((
+            Self(_mm512_getexp_pd(self.0)),
+            Self(_mm512_getmant_pd::<_MM_MANT_NORM_1_2, _MM_MANT_SIGN_SRC>(
+                self.0
+            )),
+        ))
+    }
+    #[inline(always)]
+    fn scale_pow2(self, k: Self) -> Self {
+        avx512!(Self(_mm512_scalef_pd(self.0, k.0)))
+    }
+    #[inline(always)]
+    fn map_wide(self, f: impl Fn(F64x8) -> F64x8) -> Self {
+        f(self)
+    }
+    #[inline(always)]
+    fn map_lanes(self, f: impl Fn(f64) -> f64) -> Self {
+        let mut lanes = [0.0; 8];
+        self.store(&mut lanes);
+        Self::load(&lanes.map(f))
+    }
+    #[inline(always)]
+    fn pow_accurate(self, exponent: f64) -> Self {
+        crate::pow::accurate_f64(self, exponent)
+    }
+    #[inline(always)]
+    fn pow_fast(self, exponent: f64) -> Self {
+        crate::pow::fast_f64(self, exponent)
+    }
+}
+
+#[target_feature(enable = "avx512f")]
+fn run_f32_enabled<J: Job<f32>>(job: J) -> J::Output {
+    job.run::<F32x16>()
+}
+
+#[target_feature(enable = "avx512f")]
+fn run_f64_enabled<J: Job<f64>>(job: J) -> J::Output {
+    job.run::<F64x8>()
+}
+
+/// Runs `job` on 16 `f32` lanes (or gives it back without AVX-512F.
+#[inline]
+pub(crate) fn run_f32<J: Job<f32>>(job: J) -> Result<J::Output, J> {
+    if !available() {
+        return Err(job);
+    }
+    // SAFETY: AVX-512F was just detected.
+    Ok(unsafe { run_f32_enabled(job) })
+}
+
+/// Runs `job` on 8 `f64` lanes (or gives it back without AVX-512F.
+#[inline]
+pub(crate) fn run_f64<J: Job<f64>>(job: J) -> Result<J::Output, J> {
+    if !available() {
+        return Err(job);
+    }
+    // SAFETY: AVX-512F was just detected.
+    Ok(unsafe { run_f64_enabled(job) })
+}
