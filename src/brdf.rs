@@ -19,8 +19,10 @@
 //! | [`BlinnPhongBrdf`], [`Exact`](BlinnPhongNormalization::Exact) | `k_d/π + k_s·(n+2)(n+4)/(8π(2^(−n/2)+n))·(N·H)^n` | `k_d + k_s` |
 //! | [`BlinnPhongBrdf`], [`Popular`](BlinnPhongNormalization::Popular) | `k_d/π + k_s·(n+8)/(8π)·(N·H)^n` | `k_d + g(n)·k_s`, `g ≤ 1.075` |
 
+use crate::batch::{run_brdf, BatchOptions, BrdfJob, CosineFactor, Directions};
 use crate::error::{non_negative, Error};
 use crate::kernel::{self, Cosines};
+use crate::lane::Lane;
 use crate::real::Real;
 use crate::vector::{debug_assert_unit, Vector3};
 
@@ -65,8 +67,51 @@ pub trait Brdf<T: Real>: Copy {
     }
 
     /// `f` from the cosines `N·L`, `N·V`, `L·V` (no cosine factor).
+    #[inline]
     #[must_use]
-    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T;
+    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
+        self.eval_lanes(cosines(n_dot_l, n_dot_v, l_dot_v), Real::powf)
+    }
+
+    /// `f` on any lanes with `pow(x, n)` supplied: the kernel every
+    /// evaluation path calls.
+    #[doc(hidden)]
+    #[must_use]
+    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, pow: impl Fn(L, T) -> L) -> L;
+
+    /// `f` (or `f·max(N·L, 0)`, as `cosine` says) for every sample of a
+    /// batch into `out`, on the best SIMD backend (see [`crate::batch`]).
+    ///
+    /// Error: the scalar bound plus the tier's (see [`crate::pow`]).
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`] naming `normals`, `lights` or `view` if a
+    /// per-sample input's length differs from `out.len()`,
+    /// [`Error::BackendUnavailable`] for a forced backend the CPU lacks;
+    /// `out` is then untouched.
+    #[inline]
+    fn eval_batch(
+        &self,
+        normals: &Directions<'_, T>,
+        lights: &Directions<'_, T>,
+        view: &Directions<'_, T>,
+        cosine: CosineFactor,
+        out: &mut [T],
+        options: BatchOptions,
+    ) -> Result<(), Error> {
+        run_brdf(
+            BrdfJob {
+                brdf: self,
+                normals,
+                lights,
+                view,
+                cosine,
+                out,
+                tier: options.tier,
+            },
+            options,
+        )
+    }
 
     /// An upper bound on the directional albedo over all `V`: what the
     /// [`EnergyPolicy`] checks against 1.
@@ -167,15 +212,12 @@ impl<T: Real> LambertBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for LambertBrdf<T> {
-    #[inline]
-    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, _l_dot_v: T) -> T {
-        if n_dot_l.is_nan() || n_dot_v.is_nan() {
-            n_dot_l + n_dot_v
-        } else if n_dot_l <= T::ZERO || n_dot_v <= T::ZERO {
-            T::ZERO
-        } else {
-            self.k_d_over_pi
-        }
+    #[inline(always)]
+    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, _pow: impl Fn(L, T) -> L) -> L {
+        let zero = L::splat(T::ZERO);
+        // `x − x` is 0, or NaN for a NaN (or infinite) cosine, which must show.
+        let value = L::splat(self.k_d_over_pi) + (c.n_dot_l - c.n_dot_l) + (c.n_dot_v - c.n_dot_v);
+        L::select(c.n_dot_l.le(zero) | c.n_dot_v.le(zero), zero, value)
     }
 
     #[inline]
@@ -266,15 +308,15 @@ impl<T: Real> ModifiedPhongBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for ModifiedPhongBrdf<T> {
-    #[inline]
-    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
-        let c = cosines(n_dot_l, n_dot_v, l_dot_v);
+    #[inline(always)]
+    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, pow: impl Fn(L, T) -> L) -> L {
+        let exponent = self.exponent;
         kernel::brdf(
             c,
             kernel::r_dot_v(c),
-            self.k_d_over_pi,
-            self.specular_norm,
-            |x: T| x.powf(self.exponent),
+            L::splat(self.k_d_over_pi),
+            L::splat(self.specular_norm),
+            |x| pow(x, exponent),
         )
     }
 
@@ -416,15 +458,15 @@ impl<T: Real> BlinnPhongBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for BlinnPhongBrdf<T> {
-    #[inline]
-    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
-        let c = cosines(n_dot_l, n_dot_v, l_dot_v);
+    #[inline(always)]
+    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, pow: impl Fn(L, T) -> L) -> L {
+        let exponent = self.exponent;
         kernel::brdf(
             c,
             kernel::n_dot_h(c),
-            self.k_d_over_pi,
-            self.specular_norm,
-            |x: T| x.powf(self.exponent),
+            L::splat(self.k_d_over_pi),
+            L::splat(self.specular_norm),
+            |x| pow(x, exponent),
         )
     }
 

@@ -1,5 +1,6 @@
 //! The interface every intensity model shares.
 
+use crate::batch::{run_shade, BatchLights, BatchOptions, Directions, ShadeJob, ShadeOutput};
 use crate::kernel::Cosines;
 use crate::lane::Lane;
 use crate::light::{ColoredLight, Light, SurfaceColor, Terms};
@@ -242,6 +243,76 @@ pub trait ShadingModel<T: Real>: Copy {
             rgb = rgb + *color * (colors.diffuse * d + colors.specular * s);
         }
         rgb
+    }
+
+    /// The total intensity of every sample of a batch into `out`, on the
+    /// best SIMD backend (see [`crate::batch`]).
+    ///
+    /// Sample `i` gets exactly the formula of [`intensity`](Self::intensity)
+    /// (summed over the lights as [`terms_lights`](Self::terms_lights)), with
+    /// `x^α` in `options.tier`. Error: the scalar bound plus the tier's (see
+    /// [`crate::pow`]); backends with FMA differ from those without by the
+    /// rounding of the fused steps (≤ 2 ULP of each cosine).
+    ///
+    /// # Errors
+    /// [`Error::LengthMismatch`](crate::Error::LengthMismatch) naming
+    /// `normals`, `view` or `lights` if a per-sample input's length differs
+    /// from `out.len()`, [`Error::BackendUnavailable`](crate::Error::BackendUnavailable)
+    /// for a forced backend the CPU lacks; `out` is then untouched.
+    #[inline]
+    fn intensity_batch(
+        &self,
+        ambient: T,
+        normals: &Directions<'_, T>,
+        view: &Directions<'_, T>,
+        lights: &BatchLights<'_, T>,
+        out: &mut [T],
+        options: BatchOptions,
+    ) -> Result<(), crate::Error> {
+        run_shade(
+            ShadeJob {
+                model: self,
+                ambient,
+                normals,
+                view,
+                lights,
+                out: ShadeOutput::Total(out),
+                tier: options.tier,
+            },
+            options,
+        )
+    }
+
+    /// The diffuse and specular terms of every sample into separate slices
+    /// (the ambient term is the constant `k_a·I_a`), as
+    /// [`intensity_batch`](Self::intensity_batch).
+    ///
+    /// # Errors
+    /// As [`intensity_batch`](Self::intensity_batch), and
+    /// [`Error::LengthMismatch`](crate::Error::LengthMismatch) naming
+    /// `specular` if its length differs from `diffuse.len()`.
+    #[inline]
+    fn terms_batch(
+        &self,
+        normals: &Directions<'_, T>,
+        view: &Directions<'_, T>,
+        lights: &BatchLights<'_, T>,
+        diffuse: &mut [T],
+        specular: &mut [T],
+        options: BatchOptions,
+    ) -> Result<(), crate::Error> {
+        run_shade(
+            ShadeJob {
+                model: self,
+                ambient: T::ZERO,
+                normals,
+                view,
+                lights,
+                out: ShadeOutput::Terms { diffuse, specular },
+                tier: options.tier,
+            },
+            options,
+        )
     }
 }
 

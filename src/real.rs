@@ -43,6 +43,9 @@ pub trait Real:
 {
     /// The glam vector type with this scalar: `Vec3` for `f32`, `DVec3` for `f64`.
     type Vec3: Vector3<Scalar = Self>;
+    /// The 16-byte aligned glam vector: `Vec3A` for `f32`; `DVec3` for `f64`
+    /// (glam has no aligned `f64` variant).
+    type Vec3A: Vector3<Scalar = Self>;
 
     /// `0`.
     const ZERO: Self;
@@ -106,9 +109,10 @@ pub trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ident, $vec:ty, $libm_suffix:ident) => {
+    ($t:ident, $vec:ty, $veca:ty, $libm_suffix:ident) => {
         impl Real for $t {
             type Vec3 = $vec;
+            type Vec3A = $veca;
 
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -202,5 +206,5 @@ macro_rules! impl_real {
     (@libm d, acos) => { libm::acos };
 }
 
-impl_real!(f32, glam::Vec3, f);
-impl_real!(f64, glam::DVec3, d);
+impl_real!(f32, glam::Vec3, glam::Vec3A, f);
+impl_real!(f64, glam::DVec3, glam::DVec3, d);

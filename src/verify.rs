@@ -42,11 +42,13 @@ use crate::vector::DVec3;
 // The nodes and weights of the 7-point Gauss rule and its 15-point Kronrod
 // extension on [-1, 1], copied digit for digit from QUADPACK's `qk15.f`
 // (Piessens, de Doncker-Kapenga, Überhuber, Kahaner, 1983; netlib
-// quadpack/qk15.f, the same values as GSL's `qk15.c`). The compiler rounds
-// each to the nearest f64. (Some copies print the fifth node as
-// `…144838258730` instead of `…144845693013`; the two agree to 27
-// digits, far beyond f64.) The unit tests below check that the rules
-// integrate monomials exactly to their degree (K15: 22, G7: 13).
+// quadpack/qk15.f; GSL's `qk15.c` has the same digits). The compiler rounds
+// each to the nearest f64. The Kronrod-only nodes were re-derived as the
+// zeros of the Stieltjes polynomial E₈ at 50 digits (mpmath), matching all
+// 33 digits given; a few copies in circulation misprint the fifth node as
+// `…144845693013`, which rounds to the same f64 anyway. The unit tests below
+// check that the rules integrate monomials exactly to their degree (K15:
+// 22, G7: 13) and no further.
 
 /// The Kronrod nodes `x_k ∈ [0, 1)`, largest first; the Gauss nodes are
 /// `XGK[1]`, `XGK[3]`, `XGK[5]` and `XGK[7] = 0`.
@@ -56,7 +58,7 @@ const XGK: [f64; 8] = [
     0.949107912342758524526189684047851,
     0.864864423359769072789712788640926,
     0.741531185599394439863864773280788,
-    0.586087235467691130294144845693013,
+    0.586087235467691130294144838258730,
     0.405845151377397166906606412076961,
     0.207784955007898467600689403773245,
     0.000000000000000000000000000000000,
@@ -94,8 +96,8 @@ const fn expand_rule() -> ([f64; 15], [f64; 15], [f64; 15]) {
     let mut wg = [0.0; 15];
     let mut k = 0;
     while k < 8 {
-        // XGK[k] is at positions 7 - (7 - k) .. : node -XGK[k] at index k,
-        // node +XGK[k] at index 14 - k (the same index 7 for the center).
+        // Node -XGK[k] at index k, +XGK[k] at index 14 - k (both 7 for
+        // the center, XGK[7] = 0).
         x[k] = -XGK[k];
         x[14 - k] = XGK[k];
         wk[k] = WGK[k];
