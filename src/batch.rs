@@ -32,14 +32,11 @@ use crate::kernel::Cosines;
 use crate::lane::Lane;
 use crate::light::Light;
 use crate::model::ShadingModel;
-use crate::pow::PowTier;
+use crate::pow::{AccuratePow, FastPow, PowFn, PowTier};
 use crate::real::Real;
 use crate::simd::{Backend, Job};
 use crate::soa::SoaVec3;
 use crate::vector::Vector3;
-
-/// The widest lane count of any backend (AVX-512's 16 `f32`).
-const MAX_LANES: usize = 16;
 
 /// A borrowed structure-of-arrays view of 3-vectors: vector `i` is
 /// `(x[i], y[i], z[i])`. The three slices have one length, checked when
@@ -166,61 +163,6 @@ impl<T: Real> Directions<'_, T> {
             Some(len) => check_len(name, len, expected),
             None => Ok(()),
         }
-    }
-
-    /// The directions of samples `start..start + count` (`count ≤ LANES`),
-    /// lanes past `count` set to `+z`.
-    #[inline(always)]
-    fn load<L: Lane<Scalar = T>>(&self, start: usize, count: usize) -> SoaVec3<L> {
-        match *self {
-            Directions::Uniform(v) => SoaVec3::splat(v),
-            Directions::Soa(s) if count == L::LANES => SoaVec3::new(
-                L::load(&s.x[start..]),
-                L::load(&s.y[start..]),
-                L::load(&s.z[start..]),
-            ),
-            Directions::Soa(s) => {
-                let (x, y, z) = (
-                    &s.x[start..start + count],
-                    &s.y[start..start + count],
-                    &s.z[start..start + count],
-                );
-                gather::<L>(count, |i| [x[i], y[i], z[i]])
-            }
-            Directions::Aos(a) => {
-                let a = &a[start..start + count];
-                gather::<L>(count, |i| a[i].to_array())
-            }
-            Directions::AosAligned(a) => {
-                let a = &a[start..start + count];
-                gather::<L>(count, |i| a[i].to_array())
-            }
-        }
-    }
-}
-
-/// Lanes `0..count` from `get(i)`, the rest `+z` (a unit vector, so padding
-/// lanes take the ordinary fast path).
-#[inline(always)]
-fn gather<L: Lane>(count: usize, get: impl Fn(usize) -> [L::Scalar; 3]) -> SoaVec3<L> {
-    let zero = <L::Scalar as Real>::ZERO;
-    let one = <L::Scalar as Real>::ONE;
-    let (mut x, mut y, mut z) = ([zero; MAX_LANES], [zero; MAX_LANES], [one; MAX_LANES]);
-    for i in 0..count.min(MAX_LANES) {
-        [x[i], y[i], z[i]] = get(i);
-    }
-    SoaVec3::new(L::load(&x), L::load(&y), L::load(&z))
-}
-
-/// Writes lanes `0..count` of `value` to `out[start..]`.
-#[inline(always)]
-fn store<L: Lane>(value: L, out: &mut [L::Scalar], start: usize, count: usize) {
-    if count == L::LANES {
-        value.store(&mut out[start..]);
-    } else {
-        let mut lanes = [<L::Scalar as Real>::ZERO; MAX_LANES];
-        value.store(&mut lanes);
-        out[start..start + count].copy_from_slice(&lanes[..count]);
     }
 }
 
@@ -364,60 +306,6 @@ impl<M: ShadingModel<T>, T: Real> ShadeJob<'_, M, T> {
         }
         Ok(())
     }
-
-    #[inline(always)]
-    fn shade<L: Lane<Scalar = T>>(self, pow: impl Fn(L, T) -> L + Copy) {
-        let Self {
-            model,
-            ambient,
-            normals,
-            view,
-            lights,
-            mut out,
-            ..
-        } = self;
-        let len = out.len();
-        let ambient = L::splat(model.ambient_coefficient() * ambient);
-        let zero = L::splat(T::ZERO);
-        let mut start = 0;
-        while start < len {
-            let count = L::LANES.min(len - start);
-            let n = normals.load::<L>(start, count);
-            let v = view.load::<L>(start, count);
-            let (mut diffuse, mut specular) = (zero, zero);
-            match lights.0 {
-                LightsRepr::Uniform(lights) => {
-                    for light in lights {
-                        let c = n.cosines(SoaVec3::splat(light.direction()), v);
-                        let (d, s) =
-                            model.light_terms_with(c, light.diffuse(), light.specular(), pow);
-                        diffuse = diffuse + d;
-                        specular = specular + s;
-                    }
-                }
-                LightsRepr::PerSample {
-                    directions,
-                    diffuse: light_diffuse,
-                    specular: light_specular,
-                } => {
-                    let c = n.cosines(directions.load::<L>(start, count), v);
-                    (diffuse, specular) =
-                        model.light_terms_with(c, light_diffuse, light_specular, pow);
-                }
-            }
-            match &mut out {
-                ShadeOutput::Total(out) => store(ambient + diffuse + specular, out, start, count),
-                ShadeOutput::Terms {
-                    diffuse: out_d,
-                    specular: out_s,
-                } => {
-                    store(diffuse, out_d, start, count);
-                    store(specular, out_s, start, count);
-                }
-            }
-            start += L::LANES;
-        }
-    }
 }
 
 impl<M: ShadingModel<T>, T: Real> Job<T> for ShadeJob<'_, M, T> {
@@ -425,8 +313,11 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for ShadeJob<'_, M, T> {
     #[inline(always)]
     fn run<L: Lane<Scalar = T>>(self) {
         match self.tier {
-            PowTier::Accurate => self.shade::<L>(L::pow_accurate),
-            PowTier::Fast => self.shade::<L>(L::pow_fast),
+            PowTier::Accurate => shade::<L, M, _>(self, AccuratePow),
+            PowTier::Fast => {
+                let pow = FastPow::new(self.model.lobe_exponent());
+                shade::<L, M, _>(self, pow)
+            }
         }
     }
 }
@@ -452,36 +343,16 @@ pub(crate) struct BrdfJob<'a, B, T: Real> {
     pub tier: PowTier,
 }
 
-impl<B: Brdf<T>, T: Real> BrdfJob<'_, B, T> {
-    #[inline(always)]
-    fn eval<L: Lane<Scalar = T>>(self, pow: impl Fn(L, T) -> L + Copy) {
-        let len = self.out.len();
-        let mut start = 0;
-        while start < len {
-            let count = L::LANES.min(len - start);
-            let n = self.normals.load::<L>(start, count);
-            let c: Cosines<L> = n.cosines(
-                self.lights.load::<L>(start, count),
-                self.view.load::<L>(start, count),
-            );
-            let f = self.brdf.eval_lanes(c, pow);
-            let value = match self.cosine {
-                CosineFactor::Excluded => f,
-                CosineFactor::Included => f * c.n_dot_l.max0(),
-            };
-            store(value, self.out, start, count);
-            start += L::LANES;
-        }
-    }
-}
-
 impl<B: Brdf<T>, T: Real> Job<T> for BrdfJob<'_, B, T> {
     type Output = ();
     #[inline(always)]
     fn run<L: Lane<Scalar = T>>(self) {
         match self.tier {
-            PowTier::Accurate => self.eval::<L>(L::pow_accurate),
-            PowTier::Fast => self.eval::<L>(L::pow_fast),
+            PowTier::Accurate => eval_brdf::<L, B, _>(self, AccuratePow),
+            PowTier::Fast => {
+                let pow = FastPow::new(self.brdf.lobe_exponent());
+                eval_brdf::<L, B, _>(self, pow)
+            }
         }
     }
 }
@@ -498,4 +369,413 @@ pub(crate) fn run_brdf<B: Brdf<T>, T: Real>(
     job.view.check("view", len)?;
     T::run_on(backend, job);
     Ok(())
+}
+
+// ---------------------------------------------------------------------------
+// The driver.
+//
+// A batch is cut into blocks of at most `BLOCK` samples. In each block every
+// per-sample input is three component slices: borrowed directly from
+// `Directions::Soa`, or transposed from the array layouts into a stack
+// buffer. The block's last partial chunk is padded with `+z` (a unit vector,
+// so padding never takes a slow path) and its results go through a stack
+// buffer, so that only the batch's own samples are ever written. The inner
+// loop is monomorphized on whether the view and light directions are uniform
+// or per sample and on the output kind, so it has no per-chunk branches.
+
+/// Samples per block: the stack buffers (3 inputs × 3 components + 2
+/// outputs, × 256 × 8 bytes for `f64`) stay inside L1.
+const BLOCK: usize = 256;
+
+/// Where one input's directions come from within a block.
+trait ChunkSource<L: Lane>: Copy {
+    /// The directions of the block's chunk `k` (samples `k·LANES..(k+1)·LANES`).
+    fn chunk(&self, k: usize) -> SoaVec3<L>;
+}
+
+/// The same direction for every sample.
+#[derive(Clone, Copy)]
+struct Broadcast<L>(SoaVec3<L>);
+
+impl<L: Lane> ChunkSource<L> for Broadcast<L> {
+    #[inline(always)]
+    fn chunk(&self, _k: usize) -> SoaVec3<L> {
+        self.0
+    }
+}
+
+/// Component slices covering the block's chunks (length ≥ chunks·LANES).
+#[derive(Clone, Copy)]
+struct Components<'b, T> {
+    x: &'b [T],
+    y: &'b [T],
+    z: &'b [T],
+}
+
+impl<L: Lane> ChunkSource<L> for Components<'_, L::Scalar> {
+    #[inline(always)]
+    fn chunk(&self, k: usize) -> SoaVec3<L> {
+        let o = k * L::LANES;
+        SoaVec3::new(
+            L::load(&self.x[o..o + L::LANES]),
+            L::load(&self.y[o..o + L::LANES]),
+            L::load(&self.z[o..o + L::LANES]),
+        )
+    }
+}
+
+/// A stack buffer for one input's block in structure-of-arrays form.
+struct BlockBuffer<T> {
+    x: [T; BLOCK],
+    y: [T; BLOCK],
+    z: [T; BLOCK],
+}
+
+/// The components of samples `start..start + len` of `directions`, padded
+/// with `+z` up to `padded` (`len ≤ padded ≤ BLOCK`): borrowed where the
+/// layout allows, else transposed into `buffer`, which is only created (and
+/// its 3 KiB–6 KiB initialized) then.
+#[inline(always)]
+fn components<'b, T: Real>(
+    buffer: &'b mut Option<BlockBuffer<T>>,
+    directions: &Directions<'b, T>,
+    start: usize,
+    len: usize,
+    padded: usize,
+) -> Components<'b, T> {
+    if let Directions::Soa(s) = directions {
+        if padded == len {
+            let end = start + len;
+            return Components {
+                x: &s.x[start..end],
+                y: &s.y[start..end],
+                z: &s.z[start..end],
+            };
+        }
+    }
+    buffer
+        .get_or_insert_with(BlockBuffer::new)
+        .fill(directions, start, len, padded)
+}
+
+impl<T: Real> BlockBuffer<T> {
+    #[inline(always)]
+    fn new() -> Self {
+        Self {
+            x: [T::ZERO; BLOCK],
+            y: [T::ZERO; BLOCK],
+            z: [T::ONE; BLOCK],
+        }
+    }
+
+    /// Copies or transposes samples `start..start + len` of `directions`
+    /// into `self`, padded with `+z` up to `padded`.
+    #[inline(always)]
+    fn fill(
+        &mut self,
+        directions: &Directions<'_, T>,
+        start: usize,
+        len: usize,
+        padded: usize,
+    ) -> Components<'_, T> {
+        let end = start + len;
+        match *directions {
+            Directions::Soa(s) => {
+                self.x[..len].copy_from_slice(&s.x[start..end]);
+                self.y[..len].copy_from_slice(&s.y[start..end]);
+                self.z[..len].copy_from_slice(&s.z[start..end]);
+            }
+            Directions::Aos(a) => self.transpose(&a[start..end]),
+            Directions::AosAligned(a) => self.transpose(&a[start..end]),
+            Directions::Uniform(v) => {
+                let [x, y, z] = v.to_array();
+                self.x[..len].fill(x);
+                self.y[..len].fill(y);
+                self.z[..len].fill(z);
+            }
+        }
+        self.x[len..padded].fill(T::ZERO);
+        self.y[len..padded].fill(T::ZERO);
+        self.z[len..padded].fill(T::ONE);
+        Components {
+            x: &self.x[..padded],
+            y: &self.y[..padded],
+            z: &self.z[..padded],
+        }
+    }
+
+    #[inline(always)]
+    fn transpose<V: Vector3<Scalar = T>>(&mut self, vectors: &[V]) {
+        for ((v, x), (y, z)) in vectors
+            .iter()
+            .zip(&mut self.x)
+            .zip(self.y.iter_mut().zip(&mut self.z))
+        {
+            [*x, *y, *z] = v.to_array();
+        }
+    }
+}
+
+/// Where a chunk's results go: `TERMS` stores diffuse and specular into
+/// `first` and `second`; otherwise the total into `first`.
+struct Sink<'o, T, const TERMS: bool> {
+    first: &'o mut [T],
+    second: &'o mut [T],
+}
+
+impl<T: Real, const TERMS: bool> Sink<'_, T, TERMS> {
+    #[inline(always)]
+    fn put<L: Lane<Scalar = T>>(&mut self, k: usize, ambient: L, diffuse: L, specular: L) {
+        let o = k * L::LANES;
+        if TERMS {
+            diffuse.store(&mut self.first[o..o + L::LANES]);
+            specular.store(&mut self.second[o..o + L::LANES]);
+        } else {
+            (ambient + diffuse + specular).store(&mut self.first[o..o + L::LANES]);
+        }
+    }
+}
+
+/// The lights as the inner loop sees them: one light (directions uniform
+/// or per sample), or several uniform ones.
+#[derive(Clone, Copy)]
+enum ChunkLights<'l, T: Real, S> {
+    Single {
+        directions: S,
+        diffuse: T,
+        specular: T,
+    },
+    Many(&'l [Light<T>]),
+}
+
+/// The inner loop over chunks `0..chunks` of one block.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
+    model: &M,
+    pow: P,
+    ambient: L,
+    chunks: usize,
+    normals: Components<'_, L::Scalar>,
+    view: V,
+    lights: ChunkLights<'_, L::Scalar, S>,
+    out: &mut Sink<'_, L::Scalar, TERMS>,
+) where
+    L: Lane,
+    M: ShadingModel<L::Scalar>,
+    P: PowFn<L::Scalar>,
+    V: ChunkSource<L>,
+    S: ChunkSource<L>,
+{
+    let zero = L::splat(<L::Scalar as Real>::ZERO);
+    for k in 0..chunks {
+        let n = normals.chunk(k);
+        let v = view.chunk(k);
+        let (diffuse, specular) = match lights {
+            ChunkLights::Many(lights) => {
+                let (mut diffuse, mut specular) = (zero, zero);
+                for light in lights {
+                    let c = n.cosines(SoaVec3::splat(light.direction()), v);
+                    let (d, s) = model.light_terms_with(c, light.diffuse(), light.specular(), pow);
+                    diffuse = diffuse + d;
+                    specular = specular + s;
+                }
+                (diffuse, specular)
+            }
+            ChunkLights::Single {
+                directions,
+                diffuse,
+                specular,
+            } => {
+                let c = n.cosines(directions.chunk(k), v);
+                model.light_terms_with(c, diffuse, specular, pow)
+            }
+        };
+        out.put(k, ambient, diffuse, specular);
+    }
+}
+
+/// The whole shading job: blocks, buffers, and the monomorphized inner loop.
+#[inline(always)]
+fn shade<L, M, P>(job: ShadeJob<'_, M, L::Scalar>, pow: P)
+where
+    L: Lane,
+    M: ShadingModel<L::Scalar>,
+    P: PowFn<L::Scalar>,
+{
+    match job.out {
+        ShadeOutput::Total(out) => shade_into::<L, M, P, false>(
+            &job.model,
+            job.ambient,
+            job.normals,
+            job.view,
+            job.lights,
+            pow,
+            out,
+            &mut [],
+        ),
+        ShadeOutput::Terms { diffuse, specular } => shade_into::<L, M, P, true>(
+            &job.model,
+            job.ambient,
+            job.normals,
+            job.view,
+            job.lights,
+            pow,
+            diffuse,
+            specular,
+        ),
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn shade_into<L, M, P, const TERMS: bool>(
+    model: &M,
+    ambient: L::Scalar,
+    normals: &Directions<'_, L::Scalar>,
+    view: &Directions<'_, L::Scalar>,
+    lights: &BatchLights<'_, L::Scalar>,
+    pow: P,
+    first: &mut [L::Scalar],
+    second: &mut [L::Scalar],
+) where
+    L: Lane,
+    M: ShadingModel<L::Scalar>,
+    P: PowFn<L::Scalar>,
+{
+    let ambient = L::splat(model.ambient_coefficient() * ambient);
+    let len = first.len();
+    let mut tail = None;
+    let (mut n_buf, mut v_buf, mut l_buf) = (None, None, None);
+    let mut start = 0;
+    while start < len {
+        let block = BLOCK.min(len - start);
+        let chunks = block.div_ceil(L::LANES);
+        let padded = chunks * L::LANES;
+        let n = components(&mut n_buf, normals, start, block, padded);
+        // The last partial block writes through stack buffers.
+        let partial = padded != block;
+        let mut sink = if partial {
+            let (tail_first, tail_second) = tail.get_or_insert_with(|| {
+                (
+                    [<L::Scalar as Real>::ZERO; BLOCK],
+                    [<L::Scalar as Real>::ZERO; BLOCK],
+                )
+            });
+            Sink::<_, TERMS> {
+                first: &mut tail_first[..padded],
+                second: if TERMS {
+                    &mut tail_second[..padded]
+                } else {
+                    &mut []
+                },
+            }
+        } else {
+            Sink::<_, TERMS> {
+                first: &mut first[start..start + block],
+                second: if TERMS {
+                    &mut second[start..start + block]
+                } else {
+                    &mut []
+                },
+            }
+        };
+        // Six monomorphizations of the inner loop: view uniform or per
+        // sample, times one uniform light, one per-sample light, or several.
+        macro_rules! run {
+            ($view:expr) => {{
+                let view = $view;
+                match lights.0 {
+                    LightsRepr::Uniform([light]) => {
+                        let directions = Broadcast(SoaVec3::splat(light.direction()));
+                        let single = ChunkLights::Single {
+                            directions,
+                            diffuse: light.diffuse(),
+                            specular: light.specular(),
+                        };
+                        shade_chunks(model, pow, ambient, chunks, n, view, single, &mut sink)
+                    }
+                    LightsRepr::Uniform(many) => {
+                        let many = ChunkLights::<_, Broadcast<L>>::Many(many);
+                        shade_chunks(model, pow, ambient, chunks, n, view, many, &mut sink)
+                    }
+                    LightsRepr::PerSample {
+                        directions,
+                        diffuse,
+                        specular,
+                    } => {
+                        let directions = components(&mut l_buf, &directions, start, block, padded);
+                        let single = ChunkLights::Single {
+                            directions,
+                            diffuse,
+                            specular,
+                        };
+                        shade_chunks(model, pow, ambient, chunks, n, view, single, &mut sink)
+                    }
+                }
+            }};
+        }
+        match view {
+            Directions::Uniform(v) => run!(Broadcast(SoaVec3::splat(*v))),
+            per_sample => run!(components(&mut v_buf, per_sample, start, block, padded)),
+        }
+        if let (true, Some((tail_first, tail_second))) = (partial, &tail) {
+            first[start..start + block].copy_from_slice(&tail_first[..block]);
+            if TERMS {
+                second[start..start + block].copy_from_slice(&tail_second[..block]);
+            }
+        }
+        start += block;
+    }
+}
+
+/// The BRDF job: the same blocks with the BRDF kernel in the inner loop.
+#[inline(always)]
+fn eval_brdf<L, B, P>(job: BrdfJob<'_, B, L::Scalar>, pow: P)
+where
+    L: Lane,
+    B: Brdf<L::Scalar>,
+    P: PowFn<L::Scalar>,
+{
+    let BrdfJob {
+        brdf,
+        normals,
+        lights,
+        view,
+        cosine,
+        out,
+        ..
+    } = job;
+    let len = out.len();
+    let mut tail = None;
+    let (mut n_buf, mut v_buf, mut l_buf) = (None, None, None);
+    let mut start = 0;
+    while start < len {
+        let block = BLOCK.min(len - start);
+        let chunks = block.div_ceil(L::LANES);
+        let padded = chunks * L::LANES;
+        let n = components(&mut n_buf, normals, start, block, padded);
+        let l = components(&mut l_buf, lights, start, block, padded);
+        let v = components(&mut v_buf, view, start, block, padded);
+        let partial = padded != block;
+        let sink: &mut [L::Scalar] = if partial {
+            &mut tail.get_or_insert([<L::Scalar as Real>::ZERO; BLOCK])[..padded]
+        } else {
+            &mut out[start..start + block]
+        };
+        for k in 0..chunks {
+            let c: Cosines<L> = ChunkSource::<L>::chunk(&n, k).cosines(l.chunk(k), v.chunk(k));
+            let f = brdf.eval_lanes(c, pow);
+            let value = match cosine {
+                CosineFactor::Excluded => f,
+                CosineFactor::Included => f * c.n_dot_l.max0(),
+            };
+            let o = k * L::LANES;
+            value.store(&mut sink[o..o + L::LANES]);
+        }
+        if let (true, Some(tail)) = (partial, &tail) {
+            out[start..start + block].copy_from_slice(&tail[..block]);
+        }
+        start += block;
+    }
 }

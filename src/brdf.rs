@@ -23,6 +23,7 @@ use crate::batch::{run_brdf, BatchOptions, BrdfJob, CosineFactor, Directions};
 use crate::error::{non_negative, Error};
 use crate::kernel::{self, Cosines};
 use crate::lane::Lane;
+use crate::pow::{LibmPow, PowFn};
 use crate::real::Real;
 use crate::vector::{debug_assert_unit, Vector3};
 
@@ -70,14 +71,19 @@ pub trait Brdf<T: Real>: Copy {
     #[inline]
     #[must_use]
     fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
-        self.eval_lanes(cosines(n_dot_l, n_dot_v, l_dot_v), Real::powf)
+        self.eval_lanes(cosines(n_dot_l, n_dot_v, l_dot_v), LibmPow)
     }
+
+    /// The exponent of the specular lobe (0 for Lambert).
+    #[doc(hidden)]
+    #[must_use]
+    fn lobe_exponent(&self) -> T;
 
     /// `f` on any lanes with `pow(x, n)` supplied: the kernel every
     /// evaluation path calls.
     #[doc(hidden)]
     #[must_use]
-    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, pow: impl Fn(L, T) -> L) -> L;
+    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, pow: impl PowFn<T>) -> L;
 
     /// `f` (or `f·max(N·L, 0)`, as `cosine` says) for every sample of a
     /// batch into `out`, on the best SIMD backend (see [`crate::batch`]).
@@ -212,8 +218,13 @@ impl<T: Real> LambertBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for LambertBrdf<T> {
+    #[inline]
+    fn lobe_exponent(&self) -> T {
+        T::ZERO
+    }
+
     #[inline(always)]
-    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, _pow: impl Fn(L, T) -> L) -> L {
+    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, _pow: impl PowFn<T>) -> L {
         let zero = L::splat(T::ZERO);
         // `x − x` is 0, or NaN for a NaN (or infinite) cosine, which must show.
         let value = L::splat(self.k_d_over_pi) + (c.n_dot_l - c.n_dot_l) + (c.n_dot_v - c.n_dot_v);
@@ -308,15 +319,20 @@ impl<T: Real> ModifiedPhongBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for ModifiedPhongBrdf<T> {
+    #[inline]
+    fn lobe_exponent(&self) -> T {
+        self.exponent
+    }
+
     #[inline(always)]
-    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, pow: impl Fn(L, T) -> L) -> L {
-        let exponent = self.exponent;
+    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, pow: impl PowFn<T>) -> L {
         kernel::brdf(
             c,
             kernel::r_dot_v(c),
             L::splat(self.k_d_over_pi),
             L::splat(self.specular_norm),
-            |x| pow(x, exponent),
+            self.exponent,
+            pow,
         )
     }
 
@@ -458,15 +474,20 @@ impl<T: Real> BlinnPhongBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for BlinnPhongBrdf<T> {
+    #[inline]
+    fn lobe_exponent(&self) -> T {
+        self.exponent
+    }
+
     #[inline(always)]
-    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, pow: impl Fn(L, T) -> L) -> L {
-        let exponent = self.exponent;
+    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, pow: impl PowFn<T>) -> L {
         kernel::brdf(
             c,
             kernel::n_dot_h(c),
             L::splat(self.k_d_over_pi),
             L::splat(self.specular_norm),
-            |x| pow(x, exponent),
+            self.exponent,
+            pow,
         )
     }
 

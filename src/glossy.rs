@@ -77,18 +77,22 @@ macro_rules! glossy_model {
                 self.k_a
             }
 
+            #[inline]
+            fn lobe_exponent(&self) -> T {
+                self.shininess
+            }
+
             #[inline(always)]
             fn light_terms_with<L: $crate::Lane<Scalar = T>>(
                 &self,
                 c: $crate::Cosines<L>,
                 light_diffuse: T,
                 light_specular: T,
-                pow: impl Fn(L, T) -> L,
+                pow: impl $crate::pow::PowFn<T>,
             ) -> (L, L) {
-                let alpha = self.shininess;
                 (
                     $crate::kernel::diffuse(c.n_dot_l, L::splat(self.k_d * light_diffuse)),
-                    $specular(c, L::splat(self.k_s * light_specular), |x| pow(x, alpha)),
+                    $specular(c, L::splat(self.k_s * light_specular), self.shininess, pow),
                 )
             }
         }

@@ -11,6 +11,7 @@
 //! - `N·H = (N·L + N·V) / |L + V|` with `|L + V|² = 2 + 2 L·V`.
 
 use crate::lane::Lane;
+use crate::pow::PowFn;
 
 /// The cosines `N·L`, `N·V` and `L·V` of one sample (or one per lane).
 ///
@@ -52,28 +53,44 @@ pub(crate) fn diffuse<L: Lane>(n_dot_l: L, kd_id: L) -> L {
     kd_id * n_dot_l.max0()
 }
 
-/// A specular lobe `ks_is·pow(max(cos, 0))`, `pow(x) = x^α`, zero where `N·L ≤ 0` (no highlight
+/// A specular lobe `ks_is·max(cos, 0)^α`, zero where `N·L ≤ 0` (no highlight
 /// on the side facing away from the light). NaN cosines give NaN.
 #[inline(always)]
-pub(crate) fn lobe<L: Lane>(n_dot_l: L, lobe_cos: L, ks_is: L, pow: impl Fn(L) -> L) -> L {
+pub(crate) fn lobe<L: Lane>(
+    n_dot_l: L,
+    lobe_cos: L,
+    ks_is: L,
+    alpha: L::Scalar,
+    pow: impl PowFn<L::Scalar>,
+) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
-    let specular = ks_is * pow(lobe_cos.max0());
+    let specular = ks_is * pow.pow(lobe_cos.max0(), alpha);
     L::select(n_dot_l.le(zero), zero, specular)
 }
 
 /// Phong's specular term `k_s·i_s·max(R·V, 0)^α`, zero where `N·L ≤ 0`.
 #[inline(always)]
-pub(crate) fn phong_specular<L: Lane>(c: Cosines<L>, ks_is: L, pow: impl Fn(L) -> L) -> L {
-    lobe(c.n_dot_l, r_dot_v(c), ks_is, pow)
+pub(crate) fn phong_specular<L: Lane>(
+    c: Cosines<L>,
+    ks_is: L,
+    alpha: L::Scalar,
+    pow: impl PowFn<L::Scalar>,
+) -> L {
+    lobe(c.n_dot_l, r_dot_v(c), ks_is, alpha, pow)
 }
 
 /// Blinn-Phong's specular term `k_s·i_s·max(N·H, 0)^α`, zero where `N·L ≤ 0`.
 #[inline(always)]
-pub(crate) fn blinn_phong_specular<L: Lane>(c: Cosines<L>, ks_is: L, pow: impl Fn(L) -> L) -> L {
-    lobe(c.n_dot_l, n_dot_h(c), ks_is, pow)
+pub(crate) fn blinn_phong_specular<L: Lane>(
+    c: Cosines<L>,
+    ks_is: L,
+    alpha: L::Scalar,
+    pow: impl PowFn<L::Scalar>,
+) -> L {
+    lobe(c.n_dot_l, n_dot_h(c), ks_is, alpha, pow)
 }
 
-/// A BRDF `diffuse + specular·pow(max(cos, 0))`, `pow(x) = x^n` (no cosine factor), zero unless
+/// A BRDF `diffuse + specular·max(cos, 0)^n` (no cosine factor), zero unless
 /// both `L` and `V` are above the surface. NaN cosines give NaN.
 #[inline(always)]
 pub(crate) fn brdf<L: Lane>(
@@ -81,9 +98,10 @@ pub(crate) fn brdf<L: Lane>(
     lobe_cos: L,
     diffuse: L,
     specular: L,
-    pow: impl Fn(L) -> L,
+    exponent: L::Scalar,
+    pow: impl PowFn<L::Scalar>,
 ) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
-    let value = L::mul_add(specular, pow(lobe_cos.max0()), diffuse);
+    let value = L::mul_add(specular, pow.pow(lobe_cos.max0(), exponent), diffuse);
     L::select(c.n_dot_l.le(zero) | c.n_dot_v.le(zero), zero, value)
 }

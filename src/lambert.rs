@@ -70,13 +70,18 @@ impl<T: Real> ShadingModel<T> for Lambert<T> {
         self.k_a
     }
 
+    #[inline]
+    fn lobe_exponent(&self) -> T {
+        T::ZERO
+    }
+
     #[inline(always)]
     fn light_terms_with<L: Lane<Scalar = T>>(
         &self,
         c: Cosines<L>,
         light_diffuse: T,
         _light_specular: T,
-        _pow: impl Fn(L, T) -> L,
+        _pow: impl crate::pow::PowFn<T>,
     ) -> (L, L) {
         (
             kernel::diffuse(c.n_dot_l, L::splat(self.k_d * light_diffuse)),

@@ -100,7 +100,7 @@ pub trait Lane:
     /// Applies `f` to the lanes widened to `f64` and rounds the result back
     /// to nearest.
     #[must_use]
-    fn map_wide(self, f: impl Fn(Self::Wide) -> Self::Wide) -> Self;
+    fn map_wide<F: WideFn<Self::Wide>>(self, f: &F) -> Self;
 
     /// Applies `f` to each lane.
     #[must_use]
@@ -110,9 +110,21 @@ pub trait Lane:
     #[must_use]
     fn pow_accurate(self, exponent: Self::Scalar) -> Self;
 
-    /// `self^exponent` in the fast tier (see [`crate::pow`]).
+    /// `self^exponent` in the fast tier's polynomial path (see [`crate::pow`];
+    /// the repeated-squaring path for integral exponents is chosen per batch).
     #[must_use]
     fn pow_fast(self, exponent: Self::Scalar) -> Self;
+}
+
+/// A function of `f64` lanes for [`Lane::map_wide`].
+///
+/// A trait rather than a closure because closures do not inherit a
+/// backend's `#[target_feature]`s: a closure body is compiled for the
+/// baseline target, and the intrinsics in it would become calls.
+#[doc(hidden)]
+pub trait WideFn<W: Lane<Scalar = f64>> {
+    /// The function.
+    fn call(&self, wide: W) -> W;
 }
 
 /// Defines `round_int`, `exponent_mantissa` and `scale_pow2` of a scalar lane
@@ -192,8 +204,8 @@ macro_rules! impl_scalar_lane {
                 $t::from_bits(self.to_bits().wrapping_add((k as $bits) << $mant))
             }
             #[inline(always)]
-            fn map_wide(self, f: impl Fn(f64) -> f64) -> Self {
-                f(self as f64) as $t
+            fn map_wide<F: WideFn<f64>>(self, f: &F) -> Self {
+                f.call(self as f64) as $t
             }
             #[inline(always)]
             fn map_lanes(self, f: impl Fn($t) -> $t) -> Self {

@@ -4,7 +4,7 @@ use crate::batch::{run_shade, BatchLights, BatchOptions, Directions, ShadeJob, S
 use crate::kernel::Cosines;
 use crate::lane::Lane;
 use crate::light::{ColoredLight, Light, SurfaceColor, Terms};
-use crate::pow::PowTier;
+use crate::pow::{AccuratePow, FastPow, LibmPow, PowFn, PowTier};
 use crate::real::Real;
 use crate::soa::SoaVec3;
 use crate::vector::{debug_assert_unit, Vector3};
@@ -44,8 +44,13 @@ pub trait ShadingModel<T: Real>: Copy {
         c: Cosines<L>,
         light_diffuse: T,
         light_specular: T,
-        pow: impl Fn(L, T) -> L,
+        pow: impl PowFn<T>,
     ) -> (L, L);
+
+    /// The exponent `α` of the specular lobe (0 for Lambert).
+    #[doc(hidden)]
+    #[must_use]
+    fn lobe_exponent(&self) -> T;
 
     /// The `(diffuse, specular)` terms of one scalar sample, `pow` from libm.
     #[doc(hidden)]
@@ -63,7 +68,7 @@ pub trait ShadingModel<T: Real>: Copy {
             cosines(n_dot_l, n_dot_v, l_dot_v),
             light_diffuse,
             light_specular,
-            Real::powf,
+            LibmPow,
         )
     }
 
@@ -85,8 +90,8 @@ pub trait ShadingModel<T: Real>: Copy {
         let c = n.cosines(SoaVec3::splat(light.direction()), v);
         let (d, s) = (light.diffuse(), light.specular());
         let (diffuse, specular) = match tier {
-            PowTier::Accurate => self.light_terms_with(c, d, s, L::pow_accurate),
-            PowTier::Fast => self.light_terms_with(c, d, s, L::pow_fast),
+            PowTier::Accurate => self.light_terms_with(c, d, s, AccuratePow),
+            PowTier::Fast => self.light_terms_with(c, d, s, FastPow::new(self.lobe_exponent())),
         };
         Terms {
             ambient: L::splat(self.ambient_coefficient() * ambient),

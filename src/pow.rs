@@ -37,7 +37,7 @@
 //! accurate while `y < 127`, `+∞` from there on. Negative `x` never reaches
 //! `pow` (the lobe clamps at 0).
 
-use crate::lane::Lane;
+use crate::lane::{Lane, WideFn};
 use crate::real::Real;
 
 /// The accuracy tier of `x^α` in batch evaluation. See the [module docs](self).
@@ -49,6 +49,88 @@ pub enum PowTier {
     /// Relative error ≤ 1e-5 where the result is ≥ 2^−20, absolute error
     /// ≤ 1e-11 below that (`f32`); relative ≤ 2e-8 (`f64`).
     Fast,
+}
+
+/// How a kernel computes `x^α`: a zero-sized strategy, statically
+/// dispatched (closures would not inherit the backends' target features).
+#[doc(hidden)]
+pub trait PowFn<T: Real>: Copy {
+    /// `x^exponent` lane by lane.
+    fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L;
+}
+
+/// The platform's (or `libm`'s) `powf`, lane by lane: the scalar API's.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug)]
+pub struct LibmPow;
+
+/// The accurate tier.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug)]
+pub struct AccuratePow;
+
+/// The fast tier, prepared for one exponent: whether it takes the
+/// repeated-squaring path, and that path's underflow threshold, are decided
+/// once per batch rather than per chunk.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug)]
+pub struct FastPow<T> {
+    /// `n` for an integral exponent `n ∈ [1, 128]` in `f32`; 0 otherwise.
+    integer: u32,
+    /// Bases below this give results below `2^−126`.
+    threshold: T,
+}
+
+impl<T: Real> FastPow<T> {
+    /// The fast tier for `exponent`.
+    #[inline]
+    #[must_use]
+    pub fn new(exponent: T) -> Self {
+        let e = exponent.to_f64();
+        // Repeated squaring only in f32: in f64 its error would exceed the
+        // tier's 2e-8 beyond a few squarings, and the polynomial is cheap.
+        let is_f32 = T::EPSILON.to_f64() > 1e-10;
+        if is_f32 && (1.0..=128.0).contains(&e) && e == <f64 as Lane>::round_int(e) {
+            let n = e as u32;
+            // x^n < 2^-126 ⟺ x < 2^(-126/n), rounded up so that no surviving
+            // base underflows: no intermediate is ever subnormal.
+            let threshold = T::from_f64(<f64 as Real>::exp2(-126.0 / f64::from(n)) * (1.0 + 1e-6));
+            Self {
+                integer: n,
+                threshold,
+            }
+        } else {
+            Self {
+                integer: 0,
+                threshold: T::ZERO,
+            }
+        }
+    }
+}
+
+impl<T: Real> PowFn<T> for LibmPow {
+    #[inline(always)]
+    fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L {
+        x.map_lanes(|s| Real::powf(s, exponent))
+    }
+}
+
+impl<T: Real> PowFn<T> for AccuratePow {
+    #[inline(always)]
+    fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L {
+        x.pow_accurate(exponent)
+    }
+}
+
+impl<T: Real> PowFn<T> for FastPow<T> {
+    #[inline(always)]
+    fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L {
+        if self.integer != 0 {
+            pow_integer(x, self.integer, self.threshold)
+        } else {
+            x.pow_fast(exponent)
+        }
+    }
 }
 
 /// The constants of one instance of the algorithm.
@@ -159,17 +241,13 @@ fn pow_poly<L: Lane, const NL: usize, const NE: usize>(
     L::select(x.lt(infinity), result, x)
 }
 
-/// `x^n` for integral `n ∈ [1, 128]` by repeated squaring, bases whose
-/// result would be below `2^−126` flushed to 0 first (so no intermediate is
-/// subnormal).
+/// `x^n` by repeated squaring, bases below `threshold` (whose result would
+/// be subnormal) flushed to 0 first, so that no intermediate is subnormal.
 #[inline(always)]
-fn pow_integer_f32<L: Lane<Scalar = f32>>(x: L, n: u32) -> L {
-    let zero = L::splat(0.0);
-    // x^n < 2^-126 ⟺ x < 2^(-126/n); the threshold is rounded up so that no
-    // surviving base underflows.
-    let threshold = <f32 as Real>::exp2(-126.0 / n as f32) * (1.0 + 4.0 * f32::EPSILON);
+fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar) -> L {
+    let zero = L::splat(<L::Scalar as Real>::ZERO);
     let base = L::select(x.lt(L::splat(threshold)), zero, x);
-    let mut result = L::splat(1.0);
+    let mut result = L::splat(<L::Scalar as Real>::ONE);
     let mut square = base;
     let mut bits = n;
     loop {
@@ -182,8 +260,9 @@ fn pow_integer_f32<L: Lane<Scalar = f32>>(x: L, n: u32) -> L {
         }
         square = square * square;
     }
-    // NaN, +∞ and out-of-domain values follow IEEE multiplication.
-    L::select(x.lt(L::splat(f32::INFINITY)), result, x)
+    // NaN and +∞ pass through; other out-of-domain values follow IEEE
+    // multiplication.
+    L::select(x.lt(L::splat(<L::Scalar as Real>::INFINITY)), result, x)
 }
 
 /// Fast tier, `f32` lanes. See the [module docs](self).
@@ -191,9 +270,6 @@ fn pow_integer_f32<L: Lane<Scalar = f32>>(x: L, n: u32) -> L {
 pub(crate) fn fast_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
     if alpha == 0.0 {
         return L::splat(1.0);
-    }
-    if alpha <= 128.0 && alpha == <f32 as Lane>::round_int(alpha) {
-        return pow_integer_f32(x, alpha as u32);
     }
     pow_poly(x, alpha, &FAST_F32, 24.0, -126.0)
 }
@@ -204,14 +280,28 @@ pub(crate) fn accurate_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
     if alpha == 0.0 {
         return L::splat(1.0);
     }
-    let alpha = f64::from(alpha);
-    x.map_wide(|wide| {
+    x.map_wide(&AccurateInF64 {
+        alpha: f64::from(alpha),
+    })
+}
+
+/// The accurate `f32` tier's work on the widened lanes.
+struct AccurateInF64 {
+    alpha: f64,
+}
+
+impl<W: Lane<Scalar = f64>> WideFn<W> for AccurateInF64 {
+    #[inline(always)]
+    fn call(&self, wide: W) -> W {
+        let r = pow_poly(wide, self.alpha, &ACCURATE_F64, 0.0, -127.0);
         // Flush in f64 on the result itself, so that the f32 conversion never
         // produces a subnormal (a slow path on x86) and the boundary is exact.
-        let r = pow_poly(wide, alpha, &ACCURATE_F64, 0.0, -127.0);
-        let min_normal_f32 = <L::Wide as Lane>::splat(f64::from(f32::MIN_POSITIVE));
-        <L::Wide as Lane>::select(r.lt(min_normal_f32), <L::Wide as Lane>::splat(0.0), r)
-    })
+        W::select(
+            r.lt(W::splat(f64::from(f32::MIN_POSITIVE))),
+            W::splat(0.0),
+            r,
+        )
+    }
 }
 
 /// Fast tier, `f64` lanes: the accurate polynomials in `f64`.

@@ -311,16 +311,19 @@ fn push_pieces(breaks: &mut [f64; 12], count: &mut usize, a: f64, b: f64) {
 ///
 /// The difference measures the error of the Gauss rule, which is far less
 /// accurate than the Kronrod value returned, so for smooth integrands the
-/// estimate is very conservative: against references computed with a 20×
-/// larger budget, the true error of Phong and Blinn-Phong lobes with
-/// `n ≥ 3` was `10⁻²` to `10⁻⁸` of the estimate. It is tighter, and can be
+/// estimate is very conservative: against closed forms and against
+/// references computed with a 20× larger budget, the true error for smooth
+/// lobes (Phong `n ≥ 3`, Blinn-Phong at normal incidence, up to `n = 10⁴`)
+/// was `10⁻²` to `10⁻⁸` of the estimate. It is tighter, and can be
 /// optimistic, when:
 ///
 /// - the integrand is not smooth: where a Phong lobe is cut off (`R·V = 0`)
-///   `max(R·V, 0)^n` has a kink for `n = 1` and an infinite slope for
-///   `n < 1`; the true error was up to 0.45 of the estimate for
-///   `n ∈ [1, 2]` and up to 0.9 for `n = 0.5`, and such lobes converge
-///   slowly (`n = 0.1` does not reach `10⁻⁶` within the budget);
+///   `max(R·V, 0)^n` has a kink for `n = 1`, an infinite slope for
+///   `0 < n < 1` and is nearly a step for `n → 0⁺`; the true error was up
+///   to 0.45 of the estimate for `n ∈ [1, 2]`, up to 0.9 for `n = 0.5` and
+///   up to 0.55 for the step (`n = 10⁻¹²`, against its closed form), and
+///   such lobes converge slowly: for `n ≤ 0.1` the budget can run out at
+///   errors up to `4·10⁻⁵`;
 /// - a feature narrower than the node spacing lies inside a rectangle away
 ///   from its edges, so that both rules miss it alike (e.g. a narrow lobe
 ///   that is not in the plane of incidence, or much narrower than
@@ -338,7 +341,8 @@ fn push_pieces(breaks: &mut [f64; 12], count: &mut usize, a: f64, b: f64) {
 /// `debug_assert!`), `tolerance > 0` (absolute, in units of albedo). `V`
 /// below the horizon is allowed (the crate's BRDFs are then 0). A NaN from
 /// the BRDF, or a NaN tolerance, stops the refinement; a NaN integrand gives
-/// NaN `value` and `error` with `converged = false`. Never panics.
+/// NaN `value` and `error` with `converged = false`. Never panics in
+/// release builds.
 ///
 /// Cost: `225·(#start + 2·#bisections)` BRDF evaluations, at most
 /// `450·MAX_REGIONS − 225·128 = 421 200`. For smooth lobes at `tolerance =
@@ -519,18 +523,20 @@ fn direction_at(frame: &Frame<DVec3>, z: f64, u: f64) -> DVec3 {
 }
 
 /// Checks reciprocity `f(L, V) = f(V, L)` (Helmholtz) over `samples`
-/// deterministic direction pairs above the surface, and reports the worst
-/// relative difference.
+/// deterministic direction pairs, and reports the worst relative difference
+/// `|f(L, V) − f(V, L)| / max(|f(L, V)|, |f(V, L)|)` (0 where both are equal).
 ///
-/// The pairs come from Roberts' R₄ low-discrepancy sequence `u_i =
-/// frac(1/2 + i·(g⁻¹, g⁻², g⁻³, g⁻⁴))` (no random numbers, the same pairs on
-/// every platform): `L` has `cos θ_L = 1 − u₁` (uniform in solid angle over
-/// the upper hemisphere, grazing directions included) and azimuth `2πu₂`.
-/// For even `i`, `V` is independent of `L` the same way from `(u₃, u₄)`; for
-/// odd `i`, `V` is the mirror direction `R = 2(N·L)N − L` tilted by
-/// `δ = 0.5·u₃³` rad towards azimuth `2πu₄` (δ down to ~10⁻³ rad), so that
-/// narrow specular lobes, where a BRDF is large, are exercised too (such
-/// pairs may fall below the horizon, where both values are usually 0).
+/// The pairs come from Roberts' R₄ low-discrepancy sequence: pair `i = 0, 1,
+/// …` uses `u = frac(1/2 + (i+1)·(g⁻¹, g⁻², g⁻³, g⁻⁴))` (accumulated step by
+/// step; no random numbers, the same pairs on every platform). `L` has
+/// `cos θ_L = 1 − u₁` (uniform in solid angle over the upper hemisphere,
+/// grazing directions included) and azimuth `2πu₂` in
+/// [`Frame::from_normal`]`(n)`. For even `i`, `V` is drawn the same way from
+/// `(u₃, u₄)`, independently of `L`; for odd `i`, `V` is the mirror
+/// direction `R = 2(N·L)N − L` tilted by `δ = 0.5·u₃³` rad towards azimuth
+/// `2πu₄` (27 % of them within 0.01 rad of `R`), so that narrow specular
+/// lobes, where a BRDF is large, are exercised too. Such a `V` may fall
+/// below the horizon, where a BRDF is usually 0 both ways.
 ///
 /// For a BRDF written as a symmetric function of `N·L`, `N·V`, `L·V`, as the
 /// crate's are, expect exactly 0; `max_relative_difference` measures
@@ -617,7 +623,9 @@ pub struct EnergyReport {
 /// Checks energy conservation: the directional albedo `ρ(θ_V)` at `angles`
 /// incidence angles `θ_V = k/(angles − 1)·89°`, `k = 0 … angles − 1`
 /// (normal incidence to 1° from grazing; only `0` if `angles ≤ 1`), each to
-/// the absolute `tolerance` by [`directional_albedo`], and their maximum.
+/// the absolute `tolerance` by [`directional_albedo`], and their maximum;
+/// [`EnergyReport::conserves`] says whether every one is `≤ 1` within its
+/// error estimate (so a BRDF exactly at the limit passes).
 ///
 /// `V` is tilted from `N` towards the tangent of [`Frame::from_normal`]; for
 /// an isotropic BRDF the azimuth does not matter. Preconditions: `n` unit,

@@ -24,7 +24,7 @@
 
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, Lane};
+use crate::lane::{sealed, Lane, WideFn};
 
 use crate::soa::SoaVec3;
 use crate::vector::{DVec3, Vec3};
@@ -180,12 +180,12 @@ macro_rules! portable_lane {
                 self.zip(k, <$t as Lane>::scale_pow2)
             }
             #[inline(always)]
-            fn map_wide(self, f: impl Fn($wide) -> $wide) -> Self {
+            fn map_wide<F: WideFn<$wide>>(self, f: &F) -> Self {
                 let mut wide = <$wide>::default();
                 for i in 0..$n {
                     wide.0[i] = f64::from(self.0[i]);
                 }
-                let wide = f(wide);
+                let wide = f.call(wide);
                 Self(core::array::from_fn(|i| wide.0[i] as $t))
             }
             #[inline(always)]
@@ -429,8 +429,8 @@ impl Lane for F32x16 {
         self.both2(k, F32x8::scale_pow2)
     }
     #[inline(always)]
-    fn map_wide(self, f: impl Fn(F64x8) -> F64x8) -> Self {
-        self.both(|half| half.map_wide(&f))
+    fn map_wide<F: WideFn<F64x8>>(self, f: &F) -> Self {
+        self.both(|half| half.map_wide(f))
     }
     #[inline(always)]
     fn map_lanes(self, f: impl Fn(f32) -> f32) -> Self {

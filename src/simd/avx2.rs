@@ -11,7 +11,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, Lane};
+use crate::lane::{sealed, Lane, WideFn};
 use crate::simd::Job;
 
 cpufeatures::new!(avx2_fma, "avx2", "fma");
@@ -183,12 +183,12 @@ impl Lane for F32x8 {
         })
     }
     #[inline(always)]
-    fn map_wide(self, f: impl Fn(F64x4) -> F64x4) -> Self {
+    fn map_wide<F: WideFn<F64x4>>(self, f: &F) -> Self {
         let (lo, hi) = avx2!((
             F64x4(_mm256_cvtps_pd(_mm256_castps256_ps128(self.0))),
             F64x4(_mm256_cvtps_pd(_mm256_extractf128_ps::<1>(self.0))),
         ));
-        let (lo, hi) = (f(lo), f(hi));
+        let (lo, hi) = (f.call(lo), f.call(hi));
         avx2!(Self(_mm256_set_m128(
             _mm256_cvtpd_ps(hi.0),
             _mm256_cvtpd_ps(lo.0)
@@ -299,8 +299,8 @@ impl Lane for F64x4 {
         })
     }
     #[inline(always)]
-    fn map_wide(self, f: impl Fn(F64x4) -> F64x4) -> Self {
-        f(self)
+    fn map_wide<F: WideFn<F64x4>>(self, f: &F) -> Self {
+        f.call(self)
     }
     #[inline(always)]
     fn map_lanes(self, f: impl Fn(f64) -> f64) -> Self {

@@ -18,7 +18,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, Lane};
+use crate::lane::{sealed, Lane, WideFn};
 use crate::simd::Job;
 
 cpufeatures::new!(avx512f, "avx512f");
@@ -185,14 +185,14 @@ impl Lane for F32x16 {
         avx512!(Self(_mm512_scalef_ps(self.0, k.0)))
     }
     #[inline(always)]
-    fn map_wide(self, f: impl Fn(F64x8) -> F64x8) -> Self {
+    fn map_wide<F: WideFn<F64x8>>(self, f: &F) -> Self {
         let (lo, hi) = avx512!((
             F64x8(_mm512_cvtps_pd(_mm512_castps512_ps256(self.0))),
             F64x8(_mm512_cvtps_pd(_mm256_castpd_ps(
                 _mm512_extractf64x4_pd::<1>(_mm512_castps_pd(self.0))
             ))),
         ));
-        let (lo, hi) = (f(lo), f(hi));
+        let (lo, hi) = (f.call(lo), f.call(hi));
         avx512!({
             let lo = _mm256_castps_pd(_mm512_cvtpd_ps(lo.0));
             let hi = _mm256_castps_pd(_mm512_cvtpd_ps(hi.0));
@@ -284,8 +284,8 @@ impl Lane for F64x8 {
         avx512!(Self(_mm512_scalef_pd(self.0, k.0)))
     }
     #[inline(always)]
-    fn map_wide(self, f: impl Fn(F64x8) -> F64x8) -> Self {
-        f(self)
+    fn map_wide<F: WideFn<F64x8>>(self, f: &F) -> Self {
+        f.call(self)
     }
     #[inline(always)]
     fn map_lanes(self, f: impl Fn(f64) -> f64) -> Self {

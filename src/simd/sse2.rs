@@ -7,7 +7,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, Lane};
+use crate::lane::{sealed, Lane, WideFn};
 use crate::simd::Job;
 
 /// 4 `f32` lanes in an SSE register.
@@ -164,9 +164,9 @@ impl Lane for F32x4 {
         })
     }
     #[inline(always)]
-    fn map_wide(self, f: impl Fn(F64x2) -> F64x2) -> Self {
-        let lo = f(sse2!(F64x2(_mm_cvtps_pd(self.0))));
-        let hi = f(sse2!(F64x2(_mm_cvtps_pd(_mm_movehl_ps(self.0, self.0)))));
+    fn map_wide<F: WideFn<F64x2>>(self, f: &F) -> Self {
+        let lo = f.call(sse2!(F64x2(_mm_cvtps_pd(self.0))));
+        let hi = f.call(sse2!(F64x2(_mm_cvtps_pd(_mm_movehl_ps(self.0, self.0)))));
         sse2!(Self(_mm_movelh_ps(_mm_cvtpd_ps(lo.0), _mm_cvtpd_ps(hi.0))))
     }
     #[inline(always)]
@@ -280,8 +280,8 @@ impl Lane for F64x2 {
         })
     }
     #[inline(always)]
-    fn map_wide(self, f: impl Fn(F64x2) -> F64x2) -> Self {
-        f(self)
+    fn map_wide<F: WideFn<F64x2>>(self, f: &F) -> Self {
+        f.call(self)
     }
     #[inline(always)]
     fn map_lanes(self, f: impl Fn(f64) -> f64) -> Self {

@@ -1,0 +1,261 @@
+//! Per-sample cost of the batch API beside the loop a user would write with
+//! glam, and beside a floor kernel that moves the same bytes with trivial
+//! arithmetic. Criterion reports time per call; divide by the size (or read
+//! the elements/s throughput) for ns per sample. All groups of one size run
+//! in the same process, so their ratios are measured side by side.
+//!
+//! `cargo bench --bench shading` (add `-- lambert/1Ki` to filter).
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use shading::batch::{BatchLights, BatchOptions, Directions, SoaSlices};
+use shading::simd::Backend;
+use shading::{BlinnPhong, Lambert, Light, Phong, PowTier, ShadingModel, Vec3};
+
+const SIZES: [(&str, usize); 3] = [("1Ki", 1 << 10), ("64Ki", 1 << 16), ("16Mi", 1 << 24)];
+const ALPHA: f32 = 37.5;
+
+/// Deterministic unit vectors in the upper hemisphere around `+z`.
+fn directions(count: usize, seed: u64) -> Vec<Vec3> {
+    let mut state = seed;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((state >> 40) as f32) / (1u64 << 24) as f32
+    };
+    (0..count)
+        .map(|_| {
+            let (u, v) = (next(), next());
+            let z = 0.2 + 0.8 * u;
+            let r = (1.0 - z * z).sqrt();
+            let phi = std::f32::consts::TAU * v;
+            Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        })
+        .collect()
+}
+
+struct Soa {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+}
+
+impl Soa {
+    fn new(v: &[Vec3]) -> Self {
+        Self {
+            x: v.iter().map(|v| v.x).collect(),
+            y: v.iter().map(|v| v.y).collect(),
+            z: v.iter().map(|v| v.z).collect(),
+        }
+    }
+    fn directions(&self) -> Directions<'_, f32> {
+        Directions::Soa(SoaSlices::new(&self.x, &self.y, &self.z).unwrap())
+    }
+}
+
+/// The floor: reads `inputs` (each `out.len()` long) and writes `out`, one
+/// add per input, with non-temporal stores once the output leaves the caches.
+mod floor {
+    #[cfg(target_arch = "x86_64")]
+    use std::arch::x86_64::*;
+
+    pub fn run(inputs: &[&[f32]], out: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: AVX-512F was just detected.
+            unsafe { run_avx512(inputs, out) };
+            return;
+        }
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = inputs.iter().map(|x| x[i]).sum();
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn run_avx512(inputs: &[&[f32]], out: &mut [f32]) {
+        let len = out.len();
+        assert!(inputs.iter().all(|x| x.len() == len));
+        let stream = len * 4 * (inputs.len() + 1) > 8 << 20;
+        // Scalar head up to 64-byte alignment of the output.
+        let head = (out.as_ptr().align_offset(64)).min(len);
+        for i in 0..head {
+            out[i] = inputs.iter().map(|x| x[i]).sum();
+        }
+        let mut i = head;
+        while i + 16 <= len {
+            // SAFETY: i + 16 ≤ len for every input and the output; the output
+            // pointer is 64-byte aligned from `head` on.
+            unsafe {
+                let mut acc = _mm512_loadu_ps(inputs[0].as_ptr().add(i));
+                for x in &inputs[1..] {
+                    acc = _mm512_add_ps(acc, _mm512_loadu_ps(x.as_ptr().add(i)));
+                }
+                if stream {
+                    _mm512_stream_ps(out.as_mut_ptr().add(i), acc);
+                } else {
+                    _mm512_store_ps(out.as_mut_ptr().add(i), acc);
+                }
+            }
+            i += 16;
+        }
+        for j in i..len {
+            out[j] = inputs.iter().map(|x| x[j]).sum();
+        }
+        if stream {
+            _mm_sfence();
+        }
+    }
+}
+
+fn lambert(c: &mut Criterion) {
+    let lambert = Lambert::new(0.8f32).unwrap();
+    let light = Light::new(Vec3::new(0.3, 0.2, 0.9).normalize());
+    let lights = [light];
+    for (name, size) in SIZES {
+        let normals = directions(size, 1);
+        let soa = Soa::new(&normals);
+        let mut out = vec![0.0f32; size];
+        let mut group = c.benchmark_group(format!("lambert/{name}"));
+        group.throughput(Throughput::Elements(size as u64));
+        if size > 1 << 20 {
+            group.sample_size(20);
+        }
+        group.bench_function("glam_loop", |b| {
+            b.iter(|| {
+                let l = black_box(light.direction());
+                for (o, n) in out.iter_mut().zip(&normals) {
+                    *o = 0.1 + 0.8 * n.dot(l).max(0.0);
+                }
+                black_box(&mut out);
+            })
+        });
+        group.bench_function("floor", |b| {
+            b.iter(|| {
+                floor::run(&[&soa.x, &soa.y, &soa.z], &mut out);
+                black_box(&mut out);
+            })
+        });
+        let n = soa.directions();
+        let aos = Directions::Aos(&normals);
+        let view = Directions::Uniform(Vec3::Z);
+        group.bench_function("shading_soa", |b| {
+            b.iter(|| {
+                lambert
+                    .intensity_batch(
+                        0.1,
+                        &n,
+                        &view,
+                        &BatchLights::uniform(&lights),
+                        &mut out,
+                        BatchOptions::default(),
+                    )
+                    .unwrap();
+                black_box(&mut out);
+            })
+        });
+        group.bench_function("shading_aos", |b| {
+            b.iter(|| {
+                lambert
+                    .intensity_batch(
+                        0.1,
+                        &aos,
+                        &view,
+                        &BatchLights::uniform(&lights),
+                        &mut out,
+                        BatchOptions::default(),
+                    )
+                    .unwrap();
+                black_box(&mut out);
+            })
+        });
+        group.finish();
+    }
+}
+
+fn phong(c: &mut Criterion) {
+    let phong = Phong::new(0.6f32, 0.3, ALPHA).unwrap();
+    let phong32 = Phong::new(0.6f32, 0.3, 32.0).unwrap();
+    let blinn = BlinnPhong::new(0.6f32, 0.3, ALPHA).unwrap();
+    let light = Light::new(Vec3::new(0.3, 0.2, 0.9).normalize());
+    let lights = [light];
+    for (name, size) in SIZES {
+        let normals = directions(size, 1);
+        let views = directions(size, 2);
+        let (soa_n, soa_v) = (Soa::new(&normals), Soa::new(&views));
+        let mut out = vec![0.0f32; size];
+        let mut group = c.benchmark_group(format!("phong/{name}"));
+        group.throughput(Throughput::Elements(size as u64));
+        if size > 1 << 20 {
+            group.sample_size(20);
+        }
+        group.bench_function("glam_loop", |b| {
+            b.iter(|| {
+                let l = black_box(light.direction());
+                for ((o, n), v) in out.iter_mut().zip(&normals).zip(&views) {
+                    let n_dot_l = n.dot(l);
+                    let r = (-l).reflect(*n);
+                    let specular = if n_dot_l > 0.0 {
+                        0.3 * r.dot(*v).max(0.0).powf(ALPHA)
+                    } else {
+                        0.0
+                    };
+                    *o = 0.1 + 0.6 * n_dot_l.max(0.0) + specular;
+                }
+                black_box(&mut out);
+            })
+        });
+        group.bench_function("floor", |b| {
+            b.iter(|| {
+                floor::run(
+                    &[&soa_n.x, &soa_n.y, &soa_n.z, &soa_v.x, &soa_v.y, &soa_v.z],
+                    &mut out,
+                );
+                black_box(&mut out);
+            })
+        });
+        let (n, v) = (soa_n.directions(), soa_v.directions());
+        let l = BatchLights::uniform(&lights);
+        let cases: [(&str, &dyn Fn(&mut [f32])); 5] = [
+            ("accurate", &|out| {
+                phong
+                    .intensity_batch(0.1, &n, &v, &l, out, BatchOptions::tier(PowTier::Accurate))
+                    .unwrap()
+            }),
+            ("fast", &|out| {
+                phong
+                    .intensity_batch(0.1, &n, &v, &l, out, BatchOptions::tier(PowTier::Fast))
+                    .unwrap()
+            }),
+            ("fast_alpha32", &|out| {
+                phong32
+                    .intensity_batch(0.1, &n, &v, &l, out, BatchOptions::tier(PowTier::Fast))
+                    .unwrap()
+            }),
+            ("blinn_accurate", &|out| {
+                blinn
+                    .intensity_batch(0.1, &n, &v, &l, out, BatchOptions::tier(PowTier::Accurate))
+                    .unwrap()
+            }),
+            ("blinn_fast", &|out| {
+                blinn
+                    .intensity_batch(0.1, &n, &v, &l, out, BatchOptions::tier(PowTier::Fast))
+                    .unwrap()
+            }),
+        ];
+        for (case, run) in cases {
+            group.bench_function(BenchmarkId::new(case, Backend::active()), |b| {
+                b.iter(|| {
+                    run(&mut out);
+                    black_box(&mut out);
+                })
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, lambert, phong);
+criterion_main!(benches);
