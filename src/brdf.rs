@@ -67,23 +67,43 @@ pub trait Brdf<T: Real>: Copy {
         self.eval_cosines(n_dot_l, n.dot(v), l.dot(v)) * n_dot_l.max0()
     }
 
-    /// `f` from the cosines `N·L`, `N·V`, `L·V` (no cosine factor).
+    /// `f` from the cosines `N·L`, `N·V`, `L·V` (no cosine factor): the one
+    /// method a user's own BRDF must implement (with
+    /// [`albedo_bound`](Self::albedo_bound)) to get every other method,
+    /// batches and [`crate::verify`] included.
+    ///
+    /// For unit vectors every isotropic BRDF is a function of these three.
+    #[must_use]
+    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T;
+
+    /// The exponent of the specular lobe (0 for Lambert); the batch path
+    /// prepares its `pow` from it.
+    #[doc(hidden)]
     #[inline]
     #[must_use]
-    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
-        self.eval_lanes(cosines(n_dot_l, n_dot_v, l_dot_v), LibmPow)
+    fn lobe_exponent(&self) -> T {
+        T::ZERO
     }
 
-    /// The exponent of the specular lobe (0 for Lambert).
+    /// `f` on any lanes with `pow(x, n)` supplied. The crate's BRDFs run
+    /// their kernel here; the default evaluates
+    /// [`eval_cosines`](Self::eval_cosines) lane by lane.
     #[doc(hidden)]
+    #[inline]
     #[must_use]
-    fn lobe_exponent(&self) -> T;
-
-    /// `f` on any lanes with `pow(x, n)` supplied: the kernel every
-    /// evaluation path calls.
-    #[doc(hidden)]
-    #[must_use]
-    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, pow: impl PowFn<T>) -> L;
+    fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, _pow: impl PowFn<T>) -> L {
+        const MAX_LANES: usize = 16;
+        let mut n_dot_l = [T::ZERO; MAX_LANES];
+        let mut n_dot_v = [T::ZERO; MAX_LANES];
+        let mut l_dot_v = [T::ZERO; MAX_LANES];
+        c.n_dot_l.store(&mut n_dot_l);
+        c.n_dot_v.store(&mut n_dot_v);
+        c.l_dot_v.store(&mut l_dot_v);
+        for i in 0..L::LANES.min(MAX_LANES) {
+            n_dot_l[i] = self.eval_cosines(n_dot_l[i], n_dot_v[i], l_dot_v[i]);
+        }
+        L::load(&n_dot_l)
+    }
 
     /// `f` (or `f·max(N·L, 0)`, as `cosine` says) for every sample of a
     /// batch into `out`, on the best SIMD backend (see [`crate::batch`]).
@@ -219,6 +239,11 @@ impl<T: Real> LambertBrdf<T> {
 
 impl<T: Real> Brdf<T> for LambertBrdf<T> {
     #[inline]
+    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
+        self.eval_lanes(cosines(n_dot_l, n_dot_v, l_dot_v), LibmPow)
+    }
+
+    #[inline]
     fn lobe_exponent(&self) -> T {
         T::ZERO
     }
@@ -319,6 +344,11 @@ impl<T: Real> ModifiedPhongBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for ModifiedPhongBrdf<T> {
+    #[inline]
+    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
+        self.eval_lanes(cosines(n_dot_l, n_dot_v, l_dot_v), LibmPow)
+    }
+
     #[inline]
     fn lobe_exponent(&self) -> T {
         self.exponent
@@ -474,6 +504,11 @@ impl<T: Real> BlinnPhongBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for BlinnPhongBrdf<T> {
+    #[inline]
+    fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
+        self.eval_lanes(cosines(n_dot_l, n_dot_v, l_dot_v), LibmPow)
+    }
+
     #[inline]
     fn lobe_exponent(&self) -> T {
         self.exponent
