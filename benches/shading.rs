@@ -16,6 +16,9 @@ use shading::{BlinnPhong, Lambert, Light, Phong, PowTier, ShadingModel, Vec3};
 const SIZES: [(&str, usize); 3] = [("1Ki", 1 << 10), ("64Ki", 1 << 16), ("16Mi", 1 << 24)];
 const ALPHA: f32 = 37.5;
 
+/// A named batch call writing into the output slice.
+type Case<'a> = (&'a str, &'a dyn Fn(&mut [f32]));
+
 /// Deterministic unit vectors in the upper hemisphere around `+z`.
 fn directions(count: usize, seed: u64) -> Vec<Vec3> {
     let mut state = seed;
@@ -218,7 +221,7 @@ fn phong(c: &mut Criterion) {
         });
         let (n, v) = (soa_n.directions(), soa_v.directions());
         let l = BatchLights::uniform(&lights);
-        let cases: [(&str, &dyn Fn(&mut [f32])); 5] = [
+        let cases: [Case<'_>; 5] = [
             ("accurate", &|out| {
                 phong
                     .intensity_batch(0.1, &n, &v, &l, out, BatchOptions::tier(PowTier::Accurate))

@@ -15,7 +15,7 @@
 //! use shading::batch::{BatchLights, BatchOptions, Directions, SoaSlices};
 //! use shading::{Light, Phong, ShadingModel, Vec3};
 //!
-//! let phong = Phong::new(0.6, 0.3, 32.0)?;
+//! let phong: Phong = Phong::new(0.6, 0.3, 32.0)?;
 //! let (x, y, z) = ([0.0, 0.6, 0.0], [0.0, 0.0, 0.6], [1.0, 0.8, 0.8]);
 //! let normals = Directions::Soa(SoaSlices::new(&x, &y, &z)?);
 //! let view = Directions::Uniform(Vec3::Z);
@@ -149,7 +149,7 @@ impl<T: Real> Directions<'_, T> {
     /// The number of per-sample directions, `None` for [`Directions::Uniform`].
     #[inline]
     #[must_use]
-    pub fn len(&self) -> Option<usize> {
+    pub fn per_sample_len(&self) -> Option<usize> {
         match self {
             Directions::Uniform(_) => None,
             Directions::Soa(s) => Some(s.len()),
@@ -159,7 +159,7 @@ impl<T: Real> Directions<'_, T> {
     }
 
     fn check(&self, name: &'static str, expected: usize) -> Result<(), Error> {
-        match self.len() {
+        match self.per_sample_len() {
             Some(len) => check_len(name, len, expected),
             None => Ok(()),
         }
@@ -391,6 +391,9 @@ const BLOCK: usize = 256;
 trait ChunkSource<L: Lane>: Copy {
     /// The directions of the block's chunk `k` (samples `k·LANES..(k+1)·LANES`).
     fn chunk(&self, k: usize) -> SoaVec3<L>;
+    /// The source cut to its first `len` samples: with the length known to
+    /// be `chunks·LANES`, the compiler drops the per-chunk bounds checks.
+    fn cut(self, len: usize) -> Self;
 }
 
 /// The same direction for every sample.
@@ -401,6 +404,10 @@ impl<L: Lane> ChunkSource<L> for Broadcast<L> {
     #[inline(always)]
     fn chunk(&self, _k: usize) -> SoaVec3<L> {
         self.0
+    }
+    #[inline(always)]
+    fn cut(self, _len: usize) -> Self {
+        self
     }
 }
 
@@ -421,6 +428,14 @@ impl<L: Lane> ChunkSource<L> for Components<'_, L::Scalar> {
             L::load(&self.y[o..o + L::LANES]),
             L::load(&self.z[o..o + L::LANES]),
         )
+    }
+    #[inline(always)]
+    fn cut(self, len: usize) -> Self {
+        Self {
+            x: &self.x[..len],
+            y: &self.y[..len],
+            z: &self.z[..len],
+        }
     }
 }
 
@@ -523,16 +538,22 @@ struct Sink<'o, T, const TERMS: bool> {
     second: &'o mut [T],
 }
 
-impl<T: Real, const TERMS: bool> Sink<'_, T, TERMS> {
-    #[inline(always)]
-    fn put<L: Lane<Scalar = T>>(&mut self, k: usize, ambient: L, diffuse: L, specular: L) {
-        let o = k * L::LANES;
-        if TERMS {
-            diffuse.store(&mut self.first[o..o + L::LANES]);
-            specular.store(&mut self.second[o..o + L::LANES]);
-        } else {
-            (ambient + diffuse + specular).store(&mut self.first[o..o + L::LANES]);
-        }
+/// Stores chunk `k`'s results (see [`Sink`]).
+#[inline(always)]
+fn put<L: Lane, const TERMS: bool>(
+    first: &mut [L::Scalar],
+    second: &mut [L::Scalar],
+    k: usize,
+    ambient: L,
+    diffuse: L,
+    specular: L,
+) {
+    let o = k * L::LANES;
+    if TERMS {
+        diffuse.store(&mut first[o..o + L::LANES]);
+        specular.store(&mut second[o..o + L::LANES]);
+    } else {
+        (ambient + diffuse + specular).store(&mut first[o..o + L::LANES]);
     }
 }
 
@@ -567,12 +588,31 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
     V: ChunkSource<L>,
     S: ChunkSource<L>,
 {
-    let zero = L::splat(<L::Scalar as Real>::ZERO);
-    for k in 0..chunks {
-        let n = normals.chunk(k);
-        let v = view.chunk(k);
-        let (diffuse, specular) = match lights {
-            ChunkLights::Many(lights) => {
+    let len = chunks * L::LANES;
+    let (normals, view) = (ChunkSource::<L>::cut(normals, len), view.cut(len));
+    let first = &mut out.first[..len];
+    let second = if TERMS {
+        &mut out.second[..len]
+    } else {
+        &mut []
+    };
+    match lights {
+        ChunkLights::Single {
+            directions,
+            diffuse,
+            specular,
+        } => {
+            let directions = directions.cut(len);
+            for k in 0..chunks {
+                let c = normals.chunk(k).cosines(directions.chunk(k), view.chunk(k));
+                let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
+                put::<L, TERMS>(first, second, k, ambient, d, s);
+            }
+        }
+        ChunkLights::Many(lights) => {
+            let zero = L::splat(<L::Scalar as Real>::ZERO);
+            for k in 0..chunks {
+                let (n, v) = (normals.chunk(k), view.chunk(k));
                 let (mut diffuse, mut specular) = (zero, zero);
                 for light in lights {
                     let c = n.cosines(SoaVec3::splat(light.direction()), v);
@@ -580,18 +620,9 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                     diffuse = diffuse + d;
                     specular = specular + s;
                 }
-                (diffuse, specular)
+                put::<L, TERMS>(first, second, k, ambient, diffuse, specular);
             }
-            ChunkLights::Single {
-                directions,
-                diffuse,
-                specular,
-            } => {
-                let c = n.cosines(directions.chunk(k), v);
-                model.light_terms_with(c, diffuse, specular, pow)
-            }
-        };
-        out.put(k, ambient, diffuse, specular);
+        }
     }
 }
 
@@ -605,7 +636,7 @@ where
 {
     match job.out {
         ShadeOutput::Total(out) => shade_into::<L, M, P, false>(
-            &job.model,
+            job.model,
             job.ambient,
             job.normals,
             job.view,
@@ -615,7 +646,7 @@ where
             &mut [],
         ),
         ShadeOutput::Terms { diffuse, specular } => shade_into::<L, M, P, true>(
-            &job.model,
+            job.model,
             job.ambient,
             job.normals,
             job.view,
@@ -656,12 +687,10 @@ fn shade_into<L, M, P, const TERMS: bool>(
         // The last partial block writes through stack buffers.
         let partial = padded != block;
         let mut sink = if partial {
-            let (tail_first, tail_second) = tail.get_or_insert_with(|| {
-                (
-                    [<L::Scalar as Real>::ZERO; BLOCK],
-                    [<L::Scalar as Real>::ZERO; BLOCK],
-                )
-            });
+            let (tail_first, tail_second) = tail.get_or_insert((
+                [<L::Scalar as Real>::ZERO; BLOCK],
+                [<L::Scalar as Real>::ZERO; BLOCK],
+            ));
             Sink::<_, TERMS> {
                 first: &mut tail_first[..padded],
                 second: if TERMS {

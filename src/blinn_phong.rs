@@ -20,7 +20,7 @@ glossy_model!(
     ///
     /// ```
     /// use shading::{BlinnPhong, Light, ShadingModel, Vec3};
-    /// let blinn = BlinnPhong::new(0.5, 0.4, 40.0)?;
+    /// let blinn: BlinnPhong = BlinnPhong::new(0.5, 0.4, 40.0)?;
     /// let l = Vec3::new(0.0, 0.6, 0.8);
     /// let v = Vec3::new(0.0, -0.6, 0.8); // H = N
     /// let t = blinn.terms(0.0, Vec3::Z, v, &Light::new(l));

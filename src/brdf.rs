@@ -54,7 +54,7 @@ pub trait Brdf<T: Real>: Copy {
         debug_assert_unit(n, "n");
         debug_assert_unit(l, "l");
         debug_assert_unit(v, "v");
-        self.eval_cosines(n.dot(l), n.dot(v), l.dot(v))
+        self.eval_lanes(Cosines::from_vectors(n, l, v), LibmPow)
     }
 
     /// `f(L, V)·max(N·L, 0)`, **with** the cosine: the integrand of the albedo.
@@ -64,7 +64,7 @@ pub trait Brdf<T: Real>: Copy {
         debug_assert_unit(l, "l");
         debug_assert_unit(v, "v");
         let n_dot_l = n.dot(l);
-        self.eval_cosines(n_dot_l, n.dot(v), l.dot(v)) * n_dot_l.max0()
+        self.eval_lanes(Cosines::from_vectors(n, l, v), LibmPow) * n_dot_l.max0()
     }
 
     /// `f` from the cosines `N·L`, `N·V`, `L·V` (no cosine factor): the one
@@ -145,15 +145,6 @@ pub trait Brdf<T: Real>: Copy {
     fn albedo_bound(&self) -> T;
 }
 
-#[inline(always)]
-fn cosines<T>(n_dot_l: T, n_dot_v: T, l_dot_v: T) -> Cosines<T> {
-    Cosines {
-        n_dot_l,
-        n_dot_v,
-        l_dot_v,
-    }
-}
-
 /// Applies `policy` to `(k_d, k_s)` whose largest albedo is `k_d + gain·k_s`.
 fn apply_energy_policy<T: Real>(
     k_d: T,
@@ -193,7 +184,7 @@ fn apply_energy_policy<T: Real>(
 ///
 /// ```
 /// use shading::{Brdf, LambertBrdf, Vec3};
-/// let brdf = LambertBrdf::new(0.5)?;
+/// let brdf: LambertBrdf = LambertBrdf::new(0.5)?;
 /// let f = brdf.eval(Vec3::Z, Vec3::Z, Vec3::Z);
 /// assert!((f - 0.5 / core::f32::consts::PI).abs() < 1e-7);
 /// assert!(LambertBrdf::new(1.5f32).is_err());
@@ -240,7 +231,7 @@ impl<T: Real> LambertBrdf<T> {
 impl<T: Real> Brdf<T> for LambertBrdf<T> {
     #[inline]
     fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
-        self.eval_lanes(cosines(n_dot_l, n_dot_v, l_dot_v), LibmPow)
+        self.eval_lanes(Cosines::from_dots(n_dot_l, n_dot_v, l_dot_v), LibmPow)
     }
 
     #[inline]
@@ -251,8 +242,9 @@ impl<T: Real> Brdf<T> for LambertBrdf<T> {
     #[inline(always)]
     fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, _pow: impl PowFn<T>) -> L {
         let zero = L::splat(T::ZERO);
-        // `x − x` is 0, or NaN for a NaN (or infinite) cosine, which must show.
-        let value = L::splat(self.k_d_over_pi) + (c.n_dot_l - c.n_dot_l) + (c.n_dot_v - c.n_dot_v);
+        let value = L::splat(self.k_d_over_pi)
+            + kernel::nan_or_zero(c.n_dot_l)
+            + kernel::nan_or_zero(c.n_dot_v);
         L::select(c.n_dot_l.le(zero) | c.n_dot_v.le(zero), zero, value)
     }
 
@@ -274,7 +266,7 @@ impl<T: Real> Brdf<T> for LambertBrdf<T> {
 ///
 /// ```
 /// use shading::{Brdf, EnergyPolicy, ModifiedPhongBrdf, Vec3};
-/// let brdf = ModifiedPhongBrdf::new(0.3, 0.6, 50.0)?;
+/// let brdf: ModifiedPhongBrdf = ModifiedPhongBrdf::new(0.3, 0.6, 50.0)?;
 /// assert!(ModifiedPhongBrdf::new(0.5f32, 0.6, 50.0).is_err());
 /// let rescaled = ModifiedPhongBrdf::with_policy(0.5f32, 1.5, 50.0, EnergyPolicy::Rescale)?;
 /// assert!(rescaled.k_d() + rescaled.k_s() <= 1.0);
@@ -346,7 +338,7 @@ impl<T: Real> ModifiedPhongBrdf<T> {
 impl<T: Real> Brdf<T> for ModifiedPhongBrdf<T> {
     #[inline]
     fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
-        self.eval_lanes(cosines(n_dot_l, n_dot_v, l_dot_v), LibmPow)
+        self.eval_lanes(Cosines::from_dots(n_dot_l, n_dot_v, l_dot_v), LibmPow)
     }
 
     #[inline]
@@ -506,7 +498,7 @@ impl<T: Real> BlinnPhongBrdf<T> {
 impl<T: Real> Brdf<T> for BlinnPhongBrdf<T> {
     #[inline]
     fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
-        self.eval_lanes(cosines(n_dot_l, n_dot_v, l_dot_v), LibmPow)
+        self.eval_lanes(Cosines::from_dots(n_dot_l, n_dot_v, l_dot_v), LibmPow)
     }
 
     #[inline]

@@ -8,15 +8,19 @@
 //!
 //! - `R·V = (2(N·L)N − L)·V = 2(N·L)(N·V) − L·V`, symmetric in `L` and `V`
 //!   bit for bit (so the BRDFs are reciprocal in floating point too);
-//! - `N·H = (N·L + N·V) / |L + V|` with `|L + V|² = 2 + 2 L·V`.
+//! - `N·H = N·(L+V) / |L + V|`, both from the vector `L + V` (see [`Cosines`]).
 
 use crate::lane::Lane;
 use crate::pow::PowFn;
 
-/// The cosines `N·L`, `N·V` and `L·V` of one sample (or one per lane).
+/// The dot products every model is a function of, for one sample (or one
+/// per lane): `N·L`, `N·V`, `L·V`, and for the half vector `N·(L+V)` and
+/// `|L+V|²`.
 ///
-/// For unit vectors every model in the crate is a function of these three
-/// alone; [`SoaVec3::cosines`](crate::SoaVec3::cosines) computes them.
+/// For unit vectors the last two equal `N·L + N·V` and `2 + 2 L·V`, but near
+/// `L = −V` those forms cancel catastrophically (`N·H` off by `ε/|L+V|²`),
+/// so [`from_vectors`](Self::from_vectors) and
+/// [`SoaVec3::cosines`](crate::SoaVec3::cosines) compute them from `L + V`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Cosines<L> {
     /// `N·L`.
@@ -25,6 +29,50 @@ pub struct Cosines<L> {
     pub n_dot_v: L,
     /// `L·V`.
     pub l_dot_v: L,
+    /// `N·(L+V)`.
+    pub n_dot_half_sum: L,
+    /// `|L+V|²`.
+    pub half_sum_len2: L,
+}
+
+impl<T: crate::Real> Cosines<T> {
+    /// The dot products of one sample's unit vectors.
+    #[inline]
+    #[must_use]
+    pub fn from_vectors<V: crate::Vector3<Scalar = T>>(n: V, l: V, v: V) -> Self {
+        let h = l + v;
+        Self {
+            n_dot_l: n.dot(l),
+            n_dot_v: n.dot(v),
+            l_dot_v: l.dot(v),
+            n_dot_half_sum: n.dot(h),
+            half_sum_len2: h.dot(h),
+        }
+    }
+
+    /// From the three cosines of unit vectors alone, with the identities
+    /// `N·(L+V) = N·L + N·V` and `|L+V|² = 2 + 2 L·V` (less accurate near
+    /// `L = −V`; see the type's docs).
+    #[inline]
+    #[must_use]
+    pub fn from_dots(n_dot_l: T, n_dot_v: T, l_dot_v: T) -> Self {
+        Self {
+            n_dot_l,
+            n_dot_v,
+            l_dot_v,
+            n_dot_half_sum: n_dot_l + n_dot_v,
+            half_sum_len2: T::TWO + (l_dot_v + l_dot_v),
+        }
+    }
+}
+
+/// `x − x`: `0` for finite `x`, NaN for NaN (or ±∞). Added where a NaN
+/// input must show although the formula would hide it (`NaN^0 = 1`, a
+/// constant BRDF).
+#[inline(always)]
+#[allow(clippy::eq_op)]
+pub(crate) fn nan_or_zero<L: Lane>(x: L) -> L {
+    x - x
 }
 
 /// `R·V = 2(N·L)(N·V) − L·V` (the `2(N·L)` product and the subtraction may fuse).
@@ -37,14 +85,12 @@ pub(crate) fn r_dot_v<L: Lane>(c: Cosines<L>) -> L {
     )
 }
 
-/// `N·H` with `H = normalize(L + V)`; `0` where `L = −V` (no bisector).
+/// `N·H = N·(L+V) / |L+V|`; `0` where `L = −V` (no bisector).
 #[inline(always)]
 pub(crate) fn n_dot_h<L: Lane>(c: Cosines<L>) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
-    let two = L::splat(<L::Scalar as crate::Real>::TWO);
-    let h_len2 = L::mul_add(c.l_dot_v, two, two);
-    let n_dot_h = (c.n_dot_l + c.n_dot_v) / h_len2.sqrt();
-    L::select(h_len2.le(zero), zero, n_dot_h)
+    let n_dot_h = c.n_dot_half_sum / c.half_sum_len2.sqrt();
+    L::select(c.half_sum_len2.le(zero), zero, n_dot_h)
 }
 
 /// Lambert's diffuse term `k_d·i_d·max(N·L, 0)`, with `kd_id = k_d·i_d`.
@@ -64,7 +110,8 @@ pub(crate) fn lobe<L: Lane>(
     pow: impl PowFn<L::Scalar>,
 ) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
-    let specular = ks_is * pow.pow(lobe_cos.max0(), alpha);
+    let x = lobe_cos.max0();
+    let specular = ks_is * (pow.pow(x, alpha) + nan_or_zero(x));
     L::select(n_dot_l.le(zero), zero, specular)
 }
 
@@ -102,6 +149,7 @@ pub(crate) fn brdf<L: Lane>(
     pow: impl PowFn<L::Scalar>,
 ) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
-    let value = L::mul_add(specular, pow.pow(lobe_cos.max0(), exponent), diffuse);
+    let x = lobe_cos.max0();
+    let value = L::mul_add(specular, pow.pow(x, exponent) + nan_or_zero(x), diffuse);
     L::select(c.n_dot_l.le(zero) | c.n_dot_v.le(zero), zero, value)
 }

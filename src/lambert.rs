@@ -19,7 +19,7 @@ use crate::real::Real;
 ///
 /// ```
 /// use shading::{Lambert, Light, ShadingModel, Vec3};
-/// let lambert = Lambert::new(0.8)?;
+/// let lambert: Lambert = Lambert::new(0.8)?;
 /// let l = Vec3::new(0.0, 0.6, 0.8);
 /// let i = lambert.intensity(0.1, Vec3::Z, Vec3::Z, &Light::new(l));
 /// assert!((i - (0.1 + 0.8 * 0.8)).abs() < 1e-6);

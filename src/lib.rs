@@ -26,7 +26,7 @@
 //! ```
 //! use shading::{Light, Phong, ShadingModel, Vec3};
 //!
-//! let phong = Phong::new(0.6, 0.3, 32.0)?;         // k_d, k_s, α
+//! let phong: Phong = Phong::new(0.6, 0.3, 32.0)?;         // k_d, k_s, α
 //! let n = Vec3::Z;
 //! let light = Light::new(Vec3::new(0.0, 0.6, 0.8)); // unit L, i_d = i_s = 1
 //! let v = Vec3::new(0.0, -0.6, 0.8);                // the mirror direction
@@ -37,7 +37,10 @@
 //!
 //! # Scalars and features
 //!
-//! Every type is generic over [`Real`] (`f32` by default, or `f64`). The
+//! Every type is generic over [`Real`] (`f32` by default, or `f64`).
+//! As with any default type parameter, float literals alone do not pick
+//! `f32`: write `let phong: Phong = Phong::new(0.6, 0.3, 32.0)?` (or
+//! `Phong::<f64>::new(...)`, or suffixed literals). The
 //! crate is `#![no_std]`; with the `std` feature (default) `powf` and
 //! friends come from the platform, otherwise from the `libm` crate (the
 //! `libm` feature forces that even with `std`, for bit-identical results
@@ -97,3 +100,8 @@ pub use crate::pow::PowTier;
 pub use crate::real::Real;
 pub use crate::soa::SoaVec3;
 pub use crate::vector::{half_vector, reflect, reflect_incident, DVec3, Vec3, Vec3A, Vector3};
+
+/// The README's examples, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

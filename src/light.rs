@@ -15,7 +15,7 @@ use crate::vector::{debug_assert_unit, Vector3};
 ///
 /// ```
 /// use shading::{Light, Vec3};
-/// let sun = Light::with_powers(Vec3::Z, 0.8, 1.5)?;
+/// let sun: Light = Light::with_powers(Vec3::Z, 0.8, 1.5)?;
 /// assert_eq!(sun.specular(), 1.5);
 /// assert!(Light::with_powers(Vec3::Z, -1.0, 1.0).is_err());
 /// # Ok::<(), shading::Error>(())
@@ -117,7 +117,7 @@ impl<T: Real> Terms<T> {
     ///
     /// ```
     /// use shading::{SurfaceColor, Terms, Vec3};
-    /// let terms = Terms { ambient: 0.1, diffuse: 0.5, specular: 0.25 };
+    /// let terms = Terms { ambient: 0.1f32, diffuse: 0.5, specular: 0.25 };
     /// let red_plastic = SurfaceColor::plastic(Vec3::new(1.0, 0.0, 0.0));
     /// assert_eq!(terms.rgb(&red_plastic), Vec3::new(0.85, 0.25, 0.25));
     /// ```

@@ -7,7 +7,7 @@ use crate::light::{ColoredLight, Light, SurfaceColor, Terms};
 use crate::pow::{AccuratePow, FastPow, LibmPow, PowFn, PowTier};
 use crate::real::Real;
 use crate::soa::SoaVec3;
-use crate::vector::{debug_assert_unit, Vector3};
+use crate::vector::debug_assert_unit;
 
 /// An intensity (paper-form) shading model: [`Lambert`](crate::Lambert),
 /// [`Phong`](crate::Phong) or [`BlinnPhong`](crate::BlinnPhong).
@@ -56,20 +56,8 @@ pub trait ShadingModel<T: Real>: Copy {
     #[doc(hidden)]
     #[inline]
     #[must_use]
-    fn light_terms(
-        &self,
-        n_dot_l: T,
-        n_dot_v: T,
-        l_dot_v: T,
-        light_diffuse: T,
-        light_specular: T,
-    ) -> (T, T) {
-        self.light_terms_with(
-            cosines(n_dot_l, n_dot_v, l_dot_v),
-            light_diffuse,
-            light_specular,
-            LibmPow,
-        )
+    fn light_terms(&self, c: Cosines<T>, light_diffuse: T, light_specular: T) -> (T, T) {
+        self.light_terms_with(c, light_diffuse, light_specular, LibmPow)
     }
 
     /// The separate terms of one light for `L::LANES` samples at once (the
@@ -104,7 +92,7 @@ pub trait ShadingModel<T: Real>: Copy {
     ///
     /// ```
     /// use shading::{Light, Phong, ShadingModel, Vec3};
-    /// let phong = Phong::new(0.6, 0.3, 8.0)?;
+    /// let phong: Phong = Phong::new(0.6, 0.3, 8.0)?;
     /// let t = phong.terms(0.1, Vec3::Z, Vec3::Z, &Light::new(Vec3::Z));
     /// assert_eq!((t.ambient, t.diffuse, t.specular), (0.1, 0.6, 0.3));
     /// # Ok::<(), shading::Error>(())
@@ -123,9 +111,7 @@ pub trait ShadingModel<T: Real>: Copy {
         debug_assert_unit(v, "v");
         let l = light.direction();
         let (diffuse, specular) = self.light_terms(
-            n.dot(l),
-            n.dot(v),
-            l.dot(v),
+            Cosines::from_vectors(n, l, v),
             light.diffuse(),
             light.specular(),
         );
@@ -157,7 +143,7 @@ pub trait ShadingModel<T: Real>: Copy {
     ///
     /// ```
     /// use shading::{Lambert, Light, ShadingModel, Vec3};
-    /// let lambert = Lambert::new(0.5)?;
+    /// let lambert: Lambert = Lambert::new(0.5)?;
     /// let lights = [Light::new(Vec3::Z), Light::new(Vec3::X)];
     /// let t = lambert.terms_lights(0.0, Vec3::Z, Vec3::Z, &lights);
     /// assert_eq!(t.diffuse, 0.5); // the second light is at grazing incidence
@@ -175,7 +161,6 @@ pub trait ShadingModel<T: Real>: Copy {
         let (n, v) = (n.into(), v.into());
         debug_assert_unit(n, "n");
         debug_assert_unit(v, "v");
-        let n_dot_v = n.dot(v);
         let mut terms = Terms {
             ambient: self.ambient_coefficient() * ambient,
             diffuse: T::ZERO,
@@ -184,9 +169,7 @@ pub trait ShadingModel<T: Real>: Copy {
         for light in lights {
             let l = light.direction();
             let (d, s) = self.light_terms(
-                n.dot(l),
-                n_dot_v,
-                l.dot(v),
+                Cosines::from_vectors(n, l, v),
                 light.diffuse(),
                 light.specular(),
             );
@@ -215,7 +198,7 @@ pub trait ShadingModel<T: Real>: Copy {
     ///
     /// ```
     /// use shading::{ColoredLight, Light, Phong, ShadingModel, SurfaceColor, Vec3};
-    /// let phong = Phong::new(0.5, 0.5, 16.0)?;
+    /// let phong: Phong = Phong::new(0.5, 0.5, 16.0)?;
     /// let white = ColoredLight { light: Light::new(Vec3::Z), color: Vec3::ONE };
     /// let rgb = phong.rgb(Vec3::ZERO, Vec3::Z, Vec3::Z, &[white], &SurfaceColor::plastic(Vec3::X));
     /// assert_eq!(rgb, Vec3::new(1.0, 0.5, 0.5));
@@ -234,14 +217,11 @@ pub trait ShadingModel<T: Real>: Copy {
         let (n, v) = (n.into(), v.into());
         debug_assert_unit(n, "n");
         debug_assert_unit(v, "v");
-        let n_dot_v = n.dot(v);
         let mut rgb = ambient * colors.ambient * self.ambient_coefficient();
         for ColoredLight { light, color } in lights {
             let l = light.direction();
             let (d, s) = self.light_terms(
-                n.dot(l),
-                n_dot_v,
-                l.dot(v),
+                Cosines::from_vectors(n, l, v),
                 light.diffuse(),
                 light.specular(),
             );
@@ -318,15 +298,5 @@ pub trait ShadingModel<T: Real>: Copy {
             },
             options,
         )
-    }
-}
-
-/// The cosines of one scalar sample.
-#[inline(always)]
-pub(crate) fn cosines<T>(n_dot_l: T, n_dot_v: T, l_dot_v: T) -> Cosines<T> {
-    Cosines {
-        n_dot_l,
-        n_dot_v,
-        l_dot_v,
     }
 }

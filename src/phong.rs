@@ -22,7 +22,7 @@ glossy_model!(
     ///
     /// ```
     /// use shading::{Light, Phong, ShadingModel, Vec3};
-    /// let phong = Phong::new(0.5, 0.4, 10.0)?;
+    /// let phong: Phong = Phong::new(0.5, 0.4, 10.0)?;
     /// let l = Vec3::new(0.0, 0.6, 0.8);
     /// let v = Vec3::new(0.0, -0.6, 0.8); // the mirror direction: R = V
     /// let t = phong.terms(0.0, Vec3::Z, v, &Light::new(l));

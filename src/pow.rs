@@ -141,6 +141,9 @@ struct Poly<S: 'static, const NL: usize, const NE: usize> {
     exp2: [S; NE],
 }
 
+// Fitted coefficients: the leading ones approximate log2(e) and ln 2 by
+// construction, and are kept to the digits the fit printed.
+#[allow(clippy::approx_constant, clippy::excessive_precision)]
 const FAST_F32: Poly<f32, 9, 5> = Poly {
     log2: [
         1.442_695,
@@ -162,6 +165,7 @@ const FAST_F32: Poly<f32, 9, 5> = Poly {
     ],
 };
 
+#[allow(clippy::approx_constant, clippy::excessive_precision)]
 const ACCURATE_F64: Poly<f64, 13, 7> = Poly {
     log2: [
         1.442_695_040_870_879_4,

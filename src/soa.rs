@@ -1,5 +1,7 @@
 //! `SoaVec3<L>`: three lanes of vector components, structure of arrays.
 
+use core::ops::{Add, Sub};
+
 use crate::kernel::Cosines;
 use crate::lane::Lane;
 use crate::real::Real;
@@ -78,20 +80,6 @@ impl<L: Lane> SoaVec3<L> {
         Self::new(self.x * s, self.y * s, self.z * s)
     }
 
-    /// Component-wise sum.
-    #[inline(always)]
-    #[must_use]
-    pub fn add(self, rhs: Self) -> Self {
-        Self::new(self.x + rhs.x, self.y + rhs.y, self.z + rhs.z)
-    }
-
-    /// Component-wise difference.
-    #[inline(always)]
-    #[must_use]
-    pub fn sub(self, rhs: Self) -> Self {
-        Self::new(self.x - rhs.x, self.y - rhs.y, self.z - rhs.z)
-    }
-
     /// The paper's reflection per lane, `R = 2(N·L)N − L` with `self = L`
     /// (see [`crate::reflect`]). Precondition: `n` unit.
     #[inline(always)]
@@ -110,7 +98,7 @@ impl<L: Lane> SoaVec3<L> {
     #[inline(always)]
     #[must_use]
     pub fn half_vector(self, v: Self) -> Self {
-        self.add(v).normalize()
+        (self + v).normalize()
     }
 
     /// Per lane `if mask { a } else { b }`.
@@ -128,10 +116,31 @@ impl<L: Lane> SoaVec3<L> {
     #[inline(always)]
     #[must_use]
     pub fn cosines(self, l: Self, v: Self) -> Cosines<L> {
+        let h = l + v;
         Cosines {
             n_dot_l: self.dot(l),
             n_dot_v: self.dot(v),
             l_dot_v: l.dot(v),
+            n_dot_half_sum: self.dot(h),
+            half_sum_len2: h.dot(h),
         }
+    }
+}
+
+impl<L: Lane> Add for SoaVec3<L> {
+    type Output = Self;
+    /// Component-wise sum.
+    #[inline(always)]
+    fn add(self, rhs: Self) -> Self {
+        Self::new(self.x + rhs.x, self.y + rhs.y, self.z + rhs.z)
+    }
+}
+
+impl<L: Lane> Sub for SoaVec3<L> {
+    type Output = Self;
+    /// Component-wise difference.
+    #[inline(always)]
+    fn sub(self, rhs: Self) -> Self {
+        Self::new(self.x - rhs.x, self.y - rhs.y, self.z - rhs.z)
     }
 }

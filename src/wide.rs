@@ -15,7 +15,7 @@
 //! ```
 //! use shading::wide::Vec3x8;
 //! use shading::{Light, Phong, PowTier, ShadingModel, Vec3};
-//! let phong = Phong::new(0.5, 0.5, 32.0)?;
+//! let phong: Phong = Phong::new(0.5, 0.5, 32.0)?;
 //! let normals = Vec3x8::splat(Vec3::Z);
 //! let terms = phong.terms_wide(0.0, normals, normals, &Light::new(Vec3::Z), PowTier::Accurate);
 //! assert_eq!(terms.total().to_array(), [1.0; 8]);

@@ -63,7 +63,7 @@ fn albedo_to(brdf: &impl Brdf<f64>, n: DVec3, v: DVec3, tolerance: f64, what: &s
         a.error <= MAX_ERROR,
         "{what}: error estimate too large: {a:?}"
     );
-    assert!(a.evaluations % 225 == 0, "{what}: {a:?}");
+    assert!(a.evaluations.is_multiple_of(225), "{what}: {a:?}");
     a
 }
 

@@ -4,8 +4,9 @@
 //! detected once (CPUID and XGETBV through the `cpufeatures` crate, which
 //! needs no `std`) and cached in an atomic; when the build already enables
 //! a backend's features (`-C target-cpu=native`, `-C target-feature=...`)
-//! the detection is skipped. [`force`] pins one backend for the whole
-//! program (benchmarks, reproducible output); a batch's
+//! the detection is skipped. [`force`] (or, with `std`, the environment
+//! variable `SHADING_BACKEND=scalar|sse2|avx2-fma|avx512`) pins one backend
+//! for the whole program (benchmarks, reproducible output); a batch's
 //! [`BatchOptions::backend`](crate::batch::BatchOptions::backend) pins one
 //! for a single call.
 //!
@@ -117,10 +118,21 @@ impl Backend {
             .unwrap_or(Backend::Scalar)
     }
 
-    /// The backend batches run on now: the [forced](force) one, else [`best`](Self::best).
+    /// The backend batches run on now: the [forced](force) one, else (with
+    /// the `std` feature) the one named by the environment variable
+    /// `SHADING_BACKEND` if it is available, else [`best`](Self::best).
+    ///
+    /// The environment is read once, at the first call; [`force`] overrides it.
     #[must_use]
     pub fn active() -> Self {
-        match FORCED.load(Ordering::Relaxed) {
+        let mut state = FORCED.load(Ordering::Relaxed);
+        if state == UNSET {
+            state = from_environment().map_or(AUTO, Backend::index);
+            // A concurrent `force` wins over the environment.
+            let _ = FORCED.compare_exchange(UNSET, state, Ordering::Relaxed, Ordering::Relaxed);
+            state = FORCED.load(Ordering::Relaxed);
+        }
+        match state {
             AUTO => Self::best(),
             index => Self::ALL[usize::from(index).min(Self::ALL.len() - 1)],
         }
@@ -156,8 +168,24 @@ impl fmt::Display for Backend {
     }
 }
 
+/// `FORCED` states besides a backend's index: automatic selection, and not
+/// yet initialized from the environment.
 const AUTO: u8 = u8::MAX;
-static FORCED: AtomicU8 = AtomicU8::new(AUTO);
+const UNSET: u8 = u8::MAX - 1;
+static FORCED: AtomicU8 = AtomicU8::new(UNSET);
+
+/// The available backend named by `SHADING_BACKEND`, if any.
+fn from_environment() -> Option<Backend> {
+    #[cfg(feature = "std")]
+    {
+        let name = std::env::var("SHADING_BACKEND").ok()?;
+        Backend::from_name(name.trim()).filter(|b| b.is_available())
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        None
+    }
+}
 
 /// Pins every later batch call (without its own backend) to `backend`, or
 /// back to automatic selection with `None`.
