@@ -58,16 +58,19 @@ impl Soa {
     }
 }
 
-/// The floor: reads `inputs` (each `out.len()` long) and writes `out`, one
-/// add per input, with non-temporal stores once the output leaves the caches.
+/// The floor: reads `N` input arrays (each `out.len()` long) and writes
+/// `out`, one add per input, in 512-bit registers, with non-temporal stores
+/// once the bytes moved exceed the caches. The same bytes as the shading
+/// call, and as little arithmetic as possible.
 mod floor {
     #[cfg(target_arch = "x86_64")]
     use std::arch::x86_64::*;
 
-    pub fn run(inputs: &[&[f32]], out: &mut [f32]) {
+    pub fn run<const N: usize>(inputs: [&[f32]; N], out: &mut [f32]) {
+        assert!(inputs.iter().all(|x| x.len() == out.len()));
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: AVX-512F was just detected.
+            // SAFETY: AVX-512F was just detected; lengths were checked.
             unsafe { run_avx512(inputs, out) };
             return;
         }
@@ -78,28 +81,28 @@ mod floor {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    unsafe fn run_avx512(inputs: &[&[f32]], out: &mut [f32]) {
+    unsafe fn run_avx512<const N: usize>(inputs: [&[f32]; N], out: &mut [f32]) {
         let len = out.len();
-        assert!(inputs.iter().all(|x| x.len() == len));
-        let stream = len * 4 * (inputs.len() + 1) > 8 << 20;
-        // Scalar head up to 64-byte alignment of the output.
-        let head = (out.as_ptr().align_offset(64)).min(len);
+        let stream = len * 4 * (N + 1) > 8 << 20;
+        let head = out.as_ptr().align_offset(64).min(len);
         for i in 0..head {
             out[i] = inputs.iter().map(|x| x[i]).sum();
         }
+        let ptrs = inputs.map(|x| x.as_ptr());
+        let dst = out.as_mut_ptr();
         let mut i = head;
         while i + 16 <= len {
-            // SAFETY: i + 16 ≤ len for every input and the output; the output
-            // pointer is 64-byte aligned from `head` on.
+            // SAFETY: i + 16 ≤ len for every input and the output, and the
+            // output is 64-byte aligned from `head` on.
             unsafe {
-                let mut acc = _mm512_loadu_ps(inputs[0].as_ptr().add(i));
-                for x in &inputs[1..] {
-                    acc = _mm512_add_ps(acc, _mm512_loadu_ps(x.as_ptr().add(i)));
+                let mut acc = _mm512_loadu_ps(ptrs[0].add(i));
+                for p in &ptrs[1..] {
+                    acc = _mm512_add_ps(acc, _mm512_loadu_ps(p.add(i)));
                 }
                 if stream {
-                    _mm512_stream_ps(out.as_mut_ptr().add(i), acc);
+                    _mm512_stream_ps(dst.add(i), acc);
                 } else {
-                    _mm512_store_ps(out.as_mut_ptr().add(i), acc);
+                    _mm512_store_ps(dst.add(i), acc);
                 }
             }
             i += 16;
@@ -137,7 +140,7 @@ fn lambert(c: &mut Criterion) {
         });
         group.bench_function("floor", |b| {
             b.iter(|| {
-                floor::run(&[&soa.x, &soa.y, &soa.z], &mut out);
+                floor::run([&soa.x, &soa.y, &soa.z], &mut out);
                 black_box(&mut out);
             })
         });
@@ -213,7 +216,14 @@ fn phong(c: &mut Criterion) {
         group.bench_function("floor", |b| {
             b.iter(|| {
                 floor::run(
-                    &[&soa_n.x, &soa_n.y, &soa_n.z, &soa_v.x, &soa_v.y, &soa_v.z],
+                    [
+                        &soa_n.x[..],
+                        &soa_n.y,
+                        &soa_n.z,
+                        &soa_v.x,
+                        &soa_v.y,
+                        &soa_v.z,
+                    ],
                     &mut out,
                 );
                 black_box(&mut out);

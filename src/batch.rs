@@ -29,7 +29,7 @@
 use crate::brdf::Brdf;
 use crate::error::Error;
 use crate::kernel::Cosines;
-use crate::lane::Lane;
+use crate::lane::{InnerLoop, Lane};
 use crate::light::Light;
 use crate::model::ShadingModel;
 use crate::pow::{AccuratePow, FastPow, PowFn, PowTier};
@@ -155,6 +155,17 @@ impl<T: Real> Directions<'_, T> {
             Directions::Soa(s) => Some(s.len()),
             Directions::Aos(a) => Some(a.len()),
             Directions::AosAligned(a) => Some(a.len()),
+        }
+    }
+
+    /// `true` if the inner loop can read these directions in place, at any
+    /// block length: structure of arrays, or (where `uniform_ok`, the view
+    /// and light directions, which it broadcasts) uniform.
+    fn borrowable(&self, uniform_ok: bool) -> bool {
+        match self {
+            Directions::Soa(_) => true,
+            Directions::Uniform(_) => uniform_ok,
+            _ => false,
         }
     }
 
@@ -387,6 +398,20 @@ pub(crate) fn run_brdf<B: Brdf<T>, T: Real>(
 /// outputs, × 256 × 8 bytes for `f64`) stay inside L1.
 const BLOCK: usize = 256;
 
+/// The length of the next block when `remaining` samples are left: with
+/// every input borrowable, all full chunks at once, then the padded rest;
+/// otherwise at most `BLOCK` (the transposition buffers' size).
+#[inline(always)]
+fn block_len<L: Lane>(borrowable: bool, remaining: usize) -> usize {
+    if !borrowable {
+        BLOCK.min(remaining)
+    } else if remaining >= L::LANES {
+        remaining - remaining % L::LANES
+    } else {
+        remaining
+    }
+}
+
 /// Where one input's directions come from within a block.
 trait ChunkSource<L: Lane>: Copy {
     /// The directions of the block's chunk `k` (samples `k·LANES..(k+1)·LANES`).
@@ -569,6 +594,43 @@ enum ChunkLights<'l, T: Real, S> {
     Many(&'l [Light<T>]),
 }
 
+/// [`shade_chunks`]'s arguments, run through [`Lane::run_inner`].
+struct ShadeChunks<'a, 'o, L: Lane, M, P, V, S, const TERMS: bool> {
+    model: &'a M,
+    pow: P,
+    ambient: L,
+    chunks: usize,
+    normals: Components<'a, L::Scalar>,
+    view: V,
+    lights: ChunkLights<'a, L::Scalar, S>,
+    first: &'o mut [L::Scalar],
+    second: &'o mut [L::Scalar],
+}
+
+impl<L, M, P, V, S, const TERMS: bool> InnerLoop<L> for ShadeChunks<'_, '_, L, M, P, V, S, TERMS>
+where
+    L: Lane,
+    M: ShadingModel<L::Scalar>,
+    P: PowFn<L::Scalar>,
+    V: ChunkSource<L>,
+    S: ChunkSource<L>,
+{
+    #[inline(always)]
+    fn run(self) {
+        shade_chunks::<L, M, P, V, S, TERMS>(
+            self.model,
+            self.pow,
+            self.ambient,
+            self.chunks,
+            self.normals,
+            self.view,
+            self.lights,
+            self.first,
+            self.second,
+        );
+    }
+}
+
 /// The inner loop over chunks `0..chunks` of one block.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -580,7 +642,8 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
     normals: Components<'_, L::Scalar>,
     view: V,
     lights: ChunkLights<'_, L::Scalar, S>,
-    out: &mut Sink<'_, L::Scalar, TERMS>,
+    first: &mut [L::Scalar],
+    second: &mut [L::Scalar],
 ) where
     L: Lane,
     M: ShadingModel<L::Scalar>,
@@ -590,12 +653,8 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
 {
     let len = chunks * L::LANES;
     let (normals, view) = (ChunkSource::<L>::cut(normals, len), view.cut(len));
-    let first = &mut out.first[..len];
-    let second = if TERMS {
-        &mut out.second[..len]
-    } else {
-        &mut []
-    };
+    let first = &mut first[..len];
+    let second = if TERMS { &mut second[..len] } else { &mut [] };
     match lights {
         ChunkLights::Single {
             directions,
@@ -603,10 +662,18 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
             specular,
         } => {
             let directions = directions.cut(len);
+            let (d, s) = model.scaled_powers(diffuse, specular);
+            let (diffuse, specular) = (L::splat(d), L::splat(s));
             for k in 0..chunks {
                 let c = normals.chunk(k).cosines(directions.chunk(k), view.chunk(k));
-                let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
-                put::<L, TERMS>(first, second, k, ambient, d, s);
+                if TERMS {
+                    let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
+                    put::<L, TERMS>(first, second, k, ambient, d, s);
+                } else {
+                    let o = k * L::LANES;
+                    let total = model.light_total_with(c, ambient, diffuse, specular, pow);
+                    total.store(&mut first[o..o + L::LANES]);
+                }
             }
         }
         ChunkLights::Many(lights) => {
@@ -616,7 +683,8 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                 let (mut diffuse, mut specular) = (zero, zero);
                 for light in lights {
                     let c = n.cosines(SoaVec3::splat(light.direction()), v);
-                    let (d, s) = model.light_terms_with(c, light.diffuse(), light.specular(), pow);
+                    let (d, s) = model.scaled_powers(light.diffuse(), light.specular());
+                    let (d, s) = model.light_terms_with(c, L::splat(d), L::splat(s), pow);
                     diffuse = diffuse + d;
                     specular = specular + s;
                 }
@@ -676,17 +744,23 @@ fn shade_into<L, M, P, const TERMS: bool>(
 {
     let ambient = L::splat(model.ambient_coefficient() * ambient);
     let len = first.len();
+    let borrowable = normals.borrowable(false)
+        && view.borrowable(true)
+        && match &lights.0 {
+            LightsRepr::Uniform(_) => true,
+            LightsRepr::PerSample { directions, .. } => directions.borrowable(false),
+        };
     let mut tail = None;
     let (mut n_buf, mut v_buf, mut l_buf) = (None, None, None);
     let mut start = 0;
     while start < len {
-        let block = BLOCK.min(len - start);
+        let block = block_len::<L>(borrowable, len - start);
         let chunks = block.div_ceil(L::LANES);
         let padded = chunks * L::LANES;
         let n = components(&mut n_buf, normals, start, block, padded);
         // The last partial block writes through stack buffers.
         let partial = padded != block;
-        let mut sink = if partial {
+        let sink = if partial {
             let (tail_first, tail_second) = tail.get_or_insert((
                 [<L::Scalar as Real>::ZERO; BLOCK],
                 [<L::Scalar as Real>::ZERO; BLOCK],
@@ -722,11 +796,31 @@ fn shade_into<L, M, P, const TERMS: bool>(
                             diffuse: light.diffuse(),
                             specular: light.specular(),
                         };
-                        shade_chunks(model, pow, ambient, chunks, n, view, single, &mut sink)
+                        L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
+                            model,
+                            pow,
+                            ambient,
+                            chunks,
+                            normals: n,
+                            view,
+                            lights: single,
+                            first: &mut *sink.first,
+                            second: &mut *sink.second,
+                        })
                     }
                     LightsRepr::Uniform(many) => {
                         let many = ChunkLights::<_, Broadcast<L>>::Many(many);
-                        shade_chunks(model, pow, ambient, chunks, n, view, many, &mut sink)
+                        L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
+                            model,
+                            pow,
+                            ambient,
+                            chunks,
+                            normals: n,
+                            view,
+                            lights: many,
+                            first: &mut *sink.first,
+                            second: &mut *sink.second,
+                        })
                     }
                     LightsRepr::PerSample {
                         directions,
@@ -739,7 +833,17 @@ fn shade_into<L, M, P, const TERMS: bool>(
                             diffuse,
                             specular,
                         };
-                        shade_chunks(model, pow, ambient, chunks, n, view, single, &mut sink)
+                        L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
+                            model,
+                            pow,
+                            ambient,
+                            chunks,
+                            normals: n,
+                            view,
+                            lights: single,
+                            first: &mut *sink.first,
+                            second: &mut *sink.second,
+                        })
                     }
                 }
             }};
@@ -776,11 +880,13 @@ where
         ..
     } = job;
     let len = out.len();
+    let borrowable =
+        normals.borrowable(false) && lights.borrowable(false) && view.borrowable(false);
     let mut tail = None;
     let (mut n_buf, mut v_buf, mut l_buf) = (None, None, None);
     let mut start = 0;
     while start < len {
-        let block = BLOCK.min(len - start);
+        let block = block_len::<L>(borrowable, len - start);
         let chunks = block.div_ceil(L::LANES);
         let padded = chunks * L::LANES;
         let n = components(&mut n_buf, normals, start, block, padded);

@@ -78,21 +78,39 @@ macro_rules! glossy_model {
             }
 
             #[inline]
+            fn scaled_powers(&self, light_diffuse: T, light_specular: T) -> (T, T) {
+                (self.k_d * light_diffuse, self.k_s * light_specular)
+            }
+
+            #[inline]
             fn lobe_exponent(&self) -> T {
                 self.shininess
+            }
+
+            #[inline(always)]
+            fn light_total_with<L: $crate::Lane<Scalar = T>>(
+                &self,
+                c: $crate::Cosines<L>,
+                ambient: L,
+                scaled_diffuse: L,
+                scaled_specular: L,
+                pow: impl $crate::pow::PowFn<T>,
+            ) -> L {
+                $crate::kernel::diffuse_plus(c.n_dot_l, scaled_diffuse, ambient)
+                    + $specular(c, scaled_specular, self.shininess, pow)
             }
 
             #[inline(always)]
             fn light_terms_with<L: $crate::Lane<Scalar = T>>(
                 &self,
                 c: $crate::Cosines<L>,
-                light_diffuse: T,
-                light_specular: T,
+                scaled_diffuse: L,
+                scaled_specular: L,
                 pow: impl $crate::pow::PowFn<T>,
             ) -> (L, L) {
                 (
-                    $crate::kernel::diffuse(c.n_dot_l, L::splat(self.k_d * light_diffuse)),
-                    $specular(c, L::splat(self.k_s * light_specular), self.shininess, pow),
+                    $crate::kernel::diffuse(c.n_dot_l, scaled_diffuse),
+                    $specular(c, scaled_specular, self.shininess, pow),
                 )
             }
         }

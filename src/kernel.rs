@@ -99,6 +99,12 @@ pub(crate) fn diffuse<L: Lane>(n_dot_l: L, kd_id: L) -> L {
     kd_id * n_dot_l.max0()
 }
 
+/// `k_d·i_d·max(N·L, 0) + addend`, the product and sum fusable.
+#[inline(always)]
+pub(crate) fn diffuse_plus<L: Lane>(n_dot_l: L, kd_id: L, addend: L) -> L {
+    L::mul_add(kd_id, n_dot_l.max0(), addend)
+}
+
 /// A specular lobe `ks_is·max(cos, 0)^α`, zero where `N·L ≤ 0` (no highlight
 /// on the side facing away from the light). NaN cosines give NaN.
 #[inline(always)]

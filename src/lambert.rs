@@ -71,20 +71,37 @@ impl<T: Real> ShadingModel<T> for Lambert<T> {
     }
 
     #[inline]
+    fn scaled_powers(&self, light_diffuse: T, _light_specular: T) -> (T, T) {
+        (self.k_d * light_diffuse, T::ZERO)
+    }
+
+    #[inline]
     fn lobe_exponent(&self) -> T {
         T::ZERO
+    }
+
+    #[inline(always)]
+    fn light_total_with<L: Lane<Scalar = T>>(
+        &self,
+        c: Cosines<L>,
+        ambient: L,
+        scaled_diffuse: L,
+        _scaled_specular: L,
+        _pow: impl crate::pow::PowFn<T>,
+    ) -> L {
+        kernel::diffuse_plus(c.n_dot_l, scaled_diffuse, ambient)
     }
 
     #[inline(always)]
     fn light_terms_with<L: Lane<Scalar = T>>(
         &self,
         c: Cosines<L>,
-        light_diffuse: T,
-        _light_specular: T,
+        scaled_diffuse: L,
+        _scaled_specular: L,
         _pow: impl crate::pow::PowFn<T>,
     ) -> (L, L) {
         (
-            kernel::diffuse(c.n_dot_l, L::splat(self.k_d * light_diffuse)),
+            kernel::diffuse(c.n_dot_l, scaled_diffuse),
             L::splat(T::ZERO),
         )
     }

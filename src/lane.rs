@@ -92,6 +92,31 @@ pub trait Lane:
     #[must_use]
     fn exponent_mantissa(self) -> (Self, Self);
 
+    /// `(e, m)` with `self = m·2^e` exactly, `e` integral and `m ∈ [√½, √2]`:
+    /// `e = floor(log2(x·√2))` with `x·√2` rounded, so `m` may pass either
+    /// end by an ULP. For positive finite `self`, subnormals included;
+    /// unspecified for 0, ∞ and NaN.
+    ///
+    /// The default builds it from [`exponent_mantissa`](Self::exponent_mantissa)
+    /// (subnormals pre-scaled); AVX-512 has it in three instructions. Both
+    /// give the same bits.
+    #[must_use]
+    #[inline(always)]
+    fn frexp_centered(self) -> (Self, Self) {
+        let one = Self::splat(<Self::Scalar as Real>::ONE);
+        let shift = Self::splat(<Self::Scalar as Real>::SUBNORMAL_SCALE_LOG2);
+        let tiny = self.lt(Self::splat(<Self::Scalar as Real>::MIN_POSITIVE));
+        let x = Self::select(tiny, self * one.scale_pow2(shift), self);
+        let (e_low, m) = x.exponent_mantissa();
+        let (e, _) = (x * Self::splat(<Self::Scalar as Real>::SQRT_2)).exponent_mantissa();
+        let m = Self::select(
+            e_low.lt(e),
+            m * Self::splat(<Self::Scalar as Real>::HALF),
+            m,
+        );
+        (Self::select(tiny, e - shift, e), m)
+    }
+
     /// `self·2^k` exactly, for `self ∈ [0.5, 2)` and integral `k` where the
     /// result is normal; unspecified otherwise.
     #[must_use]
@@ -106,6 +131,13 @@ pub trait Lane:
     #[must_use]
     fn map_lanes(self, f: impl Fn(Self::Scalar) -> Self::Scalar) -> Self;
 
+    /// Runs `inner` in a function of its own, compiled for this lane type's
+    /// target features: a small function whose registers the hot loop has
+    /// to itself (inlined into the whole batch driver, its pointers were
+    /// spilled and reloaded every chunk).
+    #[doc(hidden)]
+    fn run_inner<K: InnerLoop<Self>>(inner: K);
+
     /// `self^exponent` in the accurate tier (see [`crate::pow`]).
     #[must_use]
     fn pow_accurate(self, exponent: Self::Scalar) -> Self;
@@ -114,6 +146,13 @@ pub trait Lane:
     /// the repeated-squaring path for integral exponents is chosen per batch).
     #[must_use]
     fn pow_fast(self, exponent: Self::Scalar) -> Self;
+}
+
+/// A batch's inner loop over one lane type, for [`Lane::run_inner`].
+#[doc(hidden)]
+pub trait InnerLoop<L: Lane> {
+    /// The loop.
+    fn run(self);
 }
 
 /// A function of `f64` lanes for [`Lane::map_wide`].
@@ -210,6 +249,10 @@ macro_rules! impl_scalar_lane {
             #[inline(always)]
             fn map_lanes(self, f: impl Fn($t) -> $t) -> Self {
                 f(self)
+            }
+            #[inline(always)]
+            fn run_inner<K: InnerLoop<Self>>(inner: K) {
+                inner.run();
             }
             #[inline(always)]
             fn pow_accurate(self, exponent: $t) -> Self {

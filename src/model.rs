@@ -34,18 +34,42 @@ pub trait ShadingModel<T: Real>: Copy {
     #[must_use]
     fn ambient_coefficient(&self) -> T;
 
-    /// The `(diffuse, specular)` terms of one light from the three cosines,
-    /// on any lanes, with `pow(x, α)` supplied: the kernel every
-    /// evaluation path calls.
+    /// `(k_d·i_d, k_s·i_s)`: a light's powers scaled by the material's
+    /// coefficients, computed once per light and batch.
+    #[doc(hidden)]
+    #[must_use]
+    fn scaled_powers(&self, light_diffuse: T, light_specular: T) -> (T, T);
+
+    /// The `(diffuse, specular)` terms of one light from the dot products,
+    /// on any lanes, with the light's [scaled powers](Self::scaled_powers)
+    /// and `pow(x, α)` supplied: the kernel every evaluation path calls.
     #[doc(hidden)]
     #[must_use]
     fn light_terms_with<L: Lane<Scalar = T>>(
         &self,
         c: Cosines<L>,
-        light_diffuse: T,
-        light_specular: T,
+        scaled_diffuse: L,
+        scaled_specular: L,
         pow: impl PowFn<T>,
     ) -> (L, L);
+
+    /// `ambient + diffuse + specular` of one light, as
+    /// [`light_terms_with`](Self::light_terms_with); the models fuse the
+    /// diffuse product with the ambient addition where the lanes have FMA.
+    #[doc(hidden)]
+    #[inline(always)]
+    #[must_use]
+    fn light_total_with<L: Lane<Scalar = T>>(
+        &self,
+        c: Cosines<L>,
+        ambient: L,
+        scaled_diffuse: L,
+        scaled_specular: L,
+        pow: impl PowFn<T>,
+    ) -> L {
+        let (d, s) = self.light_terms_with(c, scaled_diffuse, scaled_specular, pow);
+        ambient + d + s
+    }
 
     /// The exponent `α` of the specular lobe (0 for Lambert).
     #[doc(hidden)]
@@ -57,7 +81,8 @@ pub trait ShadingModel<T: Real>: Copy {
     #[inline]
     #[must_use]
     fn light_terms(&self, c: Cosines<T>, light_diffuse: T, light_specular: T) -> (T, T) {
-        self.light_terms_with(c, light_diffuse, light_specular, LibmPow)
+        let (d, s) = self.scaled_powers(light_diffuse, light_specular);
+        self.light_terms_with(c, d, s, LibmPow)
     }
 
     /// The separate terms of one light for `L::LANES` samples at once (the
@@ -76,7 +101,8 @@ pub trait ShadingModel<T: Real>: Copy {
         tier: PowTier,
     ) -> Terms<L> {
         let c = n.cosines(SoaVec3::splat(light.direction()), v);
-        let (d, s) = (light.diffuse(), light.specular());
+        let (d, s) = self.scaled_powers(light.diffuse(), light.specular());
+        let (d, s) = (L::splat(d), L::splat(s));
         let (diffuse, specular) = match tier {
             PowTier::Accurate => self.light_terms_with(c, d, s, AccuratePow),
             PowTier::Fast => self.light_terms_with(c, d, s, FastPow::new(self.lobe_exponent())),

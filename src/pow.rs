@@ -205,29 +205,19 @@ fn horner<L: Lane, const N: usize>(x: L, c: &[L::Scalar; N]) -> L {
     acc
 }
 
-/// Steps 1–4 of the module docs for `α > 0`. `subnormal_scale_log2` lifts
-/// subnormal `x` into the normal range; results below `2^y_min` are 0.
+/// Steps 1–4 of the module docs for `α > 0`; results below `2^y_min` are 0.
 #[inline(always)]
 fn pow_poly<L: Lane, const NL: usize, const NE: usize>(
     x: L,
     alpha: L::Scalar,
     poly: &Poly<L::Scalar, NL, NE>,
-    subnormal_scale_log2: L::Scalar,
     y_min: L::Scalar,
 ) -> L {
     let zero = L::splat(<L::Scalar as Real>::ZERO);
     let one = L::splat(<L::Scalar as Real>::ONE);
-    let min_positive = L::splat(<L::Scalar as Real>::MIN_POSITIVE);
     let infinity = L::splat(<L::Scalar as Real>::INFINITY);
 
-    let tiny = x.lt(min_positive);
-    let shift = L::splat(subnormal_scale_log2);
-    let scaled = L::select(tiny, x * one.scale_pow2(shift), x);
-    let (e, m) = scaled.exponent_mantissa();
-    let e = L::select(tiny, e - shift, e);
-    let high = L::splat(<L::Scalar as Real>::SQRT_2).le(m);
-    let m = L::select(high, m * L::splat(<L::Scalar as Real>::HALF), m);
-    let e = L::select(high, e + one, e);
+    let (e, m) = x.frexp_centered();
     let t = m - one;
     let log2_x = L::mul_add(t, horner(t, &poly.log2), e);
 
@@ -275,7 +265,7 @@ pub(crate) fn fast_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
     if alpha == 0.0 {
         return L::splat(1.0);
     }
-    pow_poly(x, alpha, &FAST_F32, 24.0, -126.0)
+    pow_poly(x, alpha, &FAST_F32, -126.0)
 }
 
 /// Accurate tier, `f32` lanes: the algorithm in `f64`, rounded once.
@@ -297,7 +287,7 @@ struct AccurateInF64 {
 impl<W: Lane<Scalar = f64>> WideFn<W> for AccurateInF64 {
     #[inline(always)]
     fn call(&self, wide: W) -> W {
-        let r = pow_poly(wide, self.alpha, &ACCURATE_F64, 0.0, -127.0);
+        let r = pow_poly(wide, self.alpha, &ACCURATE_F64, -127.0);
         // Flush in f64 on the result itself, so that the f32 conversion never
         // produces a subnormal (a slow path on x86) and the boundary is exact.
         W::select(
@@ -314,7 +304,7 @@ pub(crate) fn fast_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64) -> L {
     if alpha == 0.0 {
         return L::splat(1.0);
     }
-    pow_poly(x, alpha, &ACCURATE_F64, 54.0, -1022.0)
+    pow_poly(x, alpha, &ACCURATE_F64, -1022.0)
 }
 
 /// Accurate tier, `f64` lanes: `pow` lane by lane, results below

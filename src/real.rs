@@ -69,6 +69,10 @@ pub trait Real:
     /// overflow threshold of the batch `pow`.
     #[doc(hidden)]
     const MAX_EXP_POW2: Self;
+    /// `log2` of the power of two that lifts every subnormal into the
+    /// normal range (24 for `f32`, 54 for `f64`).
+    #[doc(hidden)]
+    const SUBNORMAL_SCALE_LOG2: Self;
     /// The machine epsilon (`2^-23` for `f32`, `2^-52` for `f64`).
     const EPSILON: Self;
 
@@ -120,6 +124,7 @@ macro_rules! impl_real {
             const PI: Self = core::$t::consts::PI;
             const FRAC_1_PI: Self = core::$t::consts::FRAC_1_PI;
             const EPSILON: Self = $t::EPSILON;
+            const SUBNORMAL_SCALE_LOG2: Self = ($t::MANTISSA_DIGITS + 1) as $t;
             const HALF: Self = 0.5;
             const SQRT_2: Self = core::$t::consts::SQRT_2;
             const MIN_POSITIVE: Self = $t::MIN_POSITIVE;

@@ -24,7 +24,7 @@
 
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, Lane, WideFn};
+use crate::lane::{sealed, InnerLoop, Lane, WideFn};
 
 use crate::soa::SoaVec3;
 use crate::vector::{DVec3, Vec3};
@@ -191,6 +191,10 @@ macro_rules! portable_lane {
             #[inline(always)]
             fn map_lanes(self, f: impl Fn($t) -> $t) -> Self {
                 self.map(f)
+            }
+            #[inline(always)]
+            fn run_inner<K: InnerLoop<Self>>(inner: K) {
+                inner.run();
             }
             #[inline(always)]
             fn pow_accurate(self, exponent: $t) -> Self {
@@ -435,6 +439,10 @@ impl Lane for F32x16 {
     #[inline(always)]
     fn map_lanes(self, f: impl Fn(f32) -> f32) -> Self {
         Self(core::array::from_fn(|i| f(self.0[i])))
+    }
+    #[inline(always)]
+    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+        inner.run();
     }
     #[inline(always)]
     fn pow_accurate(self, exponent: f32) -> Self {

@@ -11,7 +11,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, Lane, WideFn};
+use crate::lane::{sealed, InnerLoop, Lane, WideFn};
 use crate::simd::Job;
 
 cpufeatures::new!(avx2_fma, "avx2", "fma");
@@ -201,6 +201,12 @@ impl Lane for F32x8 {
         Self::load(&lanes.map(f))
     }
     #[inline(always)]
+    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+        // SAFETY: a value of this lane type exists only after the CPU
+        // features were detected (module invariant).
+        unsafe { inner_f32x8(inner) }
+    }
+    #[inline(always)]
     fn pow_accurate(self, exponent: f32) -> Self {
         crate::pow::accurate_f32(self, exponent)
     }
@@ -309,6 +315,12 @@ impl Lane for F64x4 {
         Self::load(&lanes.map(f))
     }
     #[inline(always)]
+    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+        // SAFETY: a value of this lane type exists only after the CPU
+        // features were detected (module invariant).
+        unsafe { inner_f64x4(inner) }
+    }
+    #[inline(always)]
     fn pow_accurate(self, exponent: f64) -> Self {
         crate::pow::accurate_f64(self, exponent)
     }
@@ -346,4 +358,18 @@ pub(crate) fn run_f64<J: Job<f64>>(job: J) -> Result<J::Output, J> {
     }
     // SAFETY: AVX2 and FMA were just detected.
     Ok(unsafe { run_f64_enabled(job) })
+}
+
+/// [`Lane::run_inner`]'s function for [`F32x8`].
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+fn inner_f32x8<K: InnerLoop<F32x8>>(inner: K) {
+    inner.run();
+}
+
+/// [`Lane::run_inner`]'s function for [`F64x4`].
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+fn inner_f64x4<K: InnerLoop<F64x4>>(inner: K) {
+    inner.run();
 }

@@ -18,7 +18,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, Lane, WideFn};
+use crate::lane::{sealed, InnerLoop, Lane, WideFn};
 use crate::simd::Job;
 
 cpufeatures::new!(avx512f, "avx512f");
@@ -185,6 +185,18 @@ impl Lane for F32x16 {
         avx512!(Self(_mm512_scalef_ps(self.0, k.0)))
     }
     #[inline(always)]
+    fn frexp_centered(self) -> (Self, Self) {
+        avx512!({
+            // getexp is floor(log2) for subnormals too; scalef by −e is exact.
+            let e = _mm512_getexp_ps(_mm512_mul_ps(
+                self.0,
+                _mm512_set1_ps(core::f32::consts::SQRT_2),
+            ));
+            let m = _mm512_scalef_ps(self.0, _mm512_sub_ps(_mm512_setzero_ps(), e));
+            (Self(e), Self(m))
+        })
+    }
+    #[inline(always)]
     fn map_wide<F: WideFn<F64x8>>(self, f: &F) -> Self {
         let (lo, hi) = avx512!((
             F64x8(_mm512_cvtps_pd(_mm512_castps512_ps256(self.0))),
@@ -207,6 +219,12 @@ impl Lane for F32x16 {
         let mut lanes = [0.0; 16];
         self.store(&mut lanes);
         Self::load(&lanes.map(f))
+    }
+    #[inline(always)]
+    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+        // SAFETY: a value of this lane type exists only after the CPU
+        // features were detected (module invariant).
+        unsafe { inner_f32x16(inner) }
     }
     #[inline(always)]
     fn pow_accurate(self, exponent: f32) -> Self {
@@ -284,6 +302,18 @@ impl Lane for F64x8 {
         avx512!(Self(_mm512_scalef_pd(self.0, k.0)))
     }
     #[inline(always)]
+    fn frexp_centered(self) -> (Self, Self) {
+        avx512!({
+            // getexp is floor(log2) for subnormals too; scalef by −e is exact.
+            let e = _mm512_getexp_pd(_mm512_mul_pd(
+                self.0,
+                _mm512_set1_pd(core::f64::consts::SQRT_2),
+            ));
+            let m = _mm512_scalef_pd(self.0, _mm512_sub_pd(_mm512_setzero_pd(), e));
+            (Self(e), Self(m))
+        })
+    }
+    #[inline(always)]
     fn map_wide<F: WideFn<F64x8>>(self, f: &F) -> Self {
         f.call(self)
     }
@@ -292,6 +322,12 @@ impl Lane for F64x8 {
         let mut lanes = [0.0; 8];
         self.store(&mut lanes);
         Self::load(&lanes.map(f))
+    }
+    #[inline(always)]
+    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+        // SAFETY: a value of this lane type exists only after the CPU
+        // features were detected (module invariant).
+        unsafe { inner_f64x8(inner) }
     }
     #[inline(always)]
     fn pow_accurate(self, exponent: f64) -> Self {
@@ -331,4 +367,18 @@ pub(crate) fn run_f64<J: Job<f64>>(job: J) -> Result<J::Output, J> {
     }
     // SAFETY: AVX-512F was just detected.
     Ok(unsafe { run_f64_enabled(job) })
+}
+
+/// [`Lane::run_inner`]'s function for [`F32x16`].
+#[target_feature(enable = "avx512f")]
+#[inline(never)]
+fn inner_f32x16<K: InnerLoop<F32x16>>(inner: K) {
+    inner.run();
+}
+
+/// [`Lane::run_inner`]'s function for [`F64x8`].
+#[target_feature(enable = "avx512f")]
+#[inline(never)]
+fn inner_f64x8<K: InnerLoop<F64x8>>(inner: K) {
+    inner.run();
 }

@@ -7,7 +7,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, Lane, WideFn};
+use crate::lane::{sealed, InnerLoop, Lane, WideFn};
 use crate::simd::Job;
 
 /// 4 `f32` lanes in an SSE register.
@@ -176,6 +176,10 @@ impl Lane for F32x4 {
         Self::load(&lanes.map(f))
     }
     #[inline(always)]
+    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+        inner_f32x4(inner);
+    }
+    #[inline(always)]
     fn pow_accurate(self, exponent: f32) -> Self {
         crate::pow::accurate_f32(self, exponent)
     }
@@ -290,6 +294,10 @@ impl Lane for F64x2 {
         Self::load(&lanes.map(f))
     }
     #[inline(always)]
+    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+        inner_f64x2(inner);
+    }
+    #[inline(always)]
     fn pow_accurate(self, exponent: f64) -> Self {
         crate::pow::accurate_f64(self, exponent)
     }
@@ -309,4 +317,16 @@ pub(crate) fn run_f32<J: Job<f32>>(job: J) -> J::Output {
 #[inline]
 pub(crate) fn run_f64<J: Job<f64>>(job: J) -> J::Output {
     job.run::<F64x2>()
+}
+
+/// [`Lane::run_inner`]'s function for [`F32x4`].
+#[inline(never)]
+fn inner_f32x4<K: InnerLoop<F32x4>>(inner: K) {
+    inner.run();
+}
+
+/// [`Lane::run_inner`]'s function for [`F64x2`].
+#[inline(never)]
+fn inner_f64x2<K: InnerLoop<F64x2>>(inner: K) {
+    inner.run();
 }
