@@ -394,6 +394,10 @@ pub(crate) fn run_brdf<B: Brdf<T>, T: Real>(
 // loop is monomorphized on whether the view and light directions are uniform
 // or per sample and on the output kind, so it has no per-chunk branches.
 
+/// Output bytes beyond which a batch streams (non-temporal stores and
+/// prefetching): past the L2 caches of the machines this was tuned on.
+const STREAM_BYTES: usize = 4 << 20;
+
 /// Samples per block: the stack buffers (3 inputs × 3 components + 2
 /// outputs, × 256 × 8 bytes for `f64`) stay inside L1.
 const BLOCK: usize = 256;
@@ -419,6 +423,8 @@ trait ChunkSource<L: Lane>: Copy {
     /// The source cut to its first `len` samples: with the length known to
     /// be `chunks·LANES`, the compiler drops the per-chunk bounds checks.
     fn cut(self, len: usize) -> Self;
+    /// Prefetches chunk `k` (which may lie past the end).
+    fn prefetch(&self, k: usize);
 }
 
 /// The same direction for every sample.
@@ -434,6 +440,8 @@ impl<L: Lane> ChunkSource<L> for Broadcast<L> {
     fn cut(self, _len: usize) -> Self {
         self
     }
+    #[inline(always)]
+    fn prefetch(&self, _k: usize) {}
 }
 
 /// Component slices covering the block's chunks (length ≥ chunks·LANES).
@@ -461,6 +469,13 @@ impl<L: Lane> ChunkSource<L> for Components<'_, L::Scalar> {
             y: &self.y[..len],
             z: &self.z[..len],
         }
+    }
+    #[inline(always)]
+    fn prefetch(&self, k: usize) {
+        let o = k * L::LANES;
+        L::prefetch(self.x, o);
+        L::prefetch(self.y, o);
+        L::prefetch(self.z, o);
     }
 }
 
@@ -575,8 +590,8 @@ fn put<L: Lane, const TERMS: bool>(
 ) {
     let o = k * L::LANES;
     if TERMS {
-        diffuse.store(&mut first[o..o + L::LANES]);
-        specular.store(&mut second[o..o + L::LANES]);
+        diffuse.store_stream(&mut first[o..o + L::LANES]);
+        specular.store_stream(&mut second[o..o + L::LANES]);
     } else {
         (ambient + diffuse + specular).store(&mut first[o..o + L::LANES]);
     }
@@ -605,6 +620,7 @@ struct ShadeChunks<'a, 'o, L: Lane, M, P, V, S, const TERMS: bool> {
     lights: ChunkLights<'a, L::Scalar, S>,
     first: &'o mut [L::Scalar],
     second: &'o mut [L::Scalar],
+    stream: bool,
 }
 
 impl<L, M, P, V, S, const TERMS: bool> InnerLoop<L> for ShadeChunks<'_, '_, L, M, P, V, S, TERMS>
@@ -627,6 +643,7 @@ where
             self.lights,
             self.first,
             self.second,
+            self.stream,
         );
     }
 }
@@ -644,6 +661,7 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
     lights: ChunkLights<'_, L::Scalar, S>,
     first: &mut [L::Scalar],
     second: &mut [L::Scalar],
+    stream: bool,
 ) where
     L: Lane,
     M: ShadingModel<L::Scalar>,
@@ -651,6 +669,10 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
     V: ChunkSource<L>,
     S: ChunkSource<L>,
 {
+    // Past the caches, the loop prefetches this many chunks ahead (1 KiB
+    // per input stream with 16 `f32` lanes) and stores non-temporally; a
+    // runtime flag, which the compiler unswitches out of the loop.
+    const AHEAD: usize = 16;
     let len = chunks * L::LANES;
     let (normals, view) = (ChunkSource::<L>::cut(normals, len), view.cut(len));
     let first = &mut first[..len];
@@ -665,6 +687,11 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
             let (d, s) = model.scaled_powers(diffuse, specular);
             let (diffuse, specular) = (L::splat(d), L::splat(s));
             for k in 0..chunks {
+                if stream {
+                    ChunkSource::<L>::prefetch(&normals, k + AHEAD);
+                    view.prefetch(k + AHEAD);
+                    directions.prefetch(k + AHEAD);
+                }
                 let c = normals.chunk(k).cosines(directions.chunk(k), view.chunk(k));
                 if TERMS {
                     let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
@@ -672,7 +699,11 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                 } else {
                     let o = k * L::LANES;
                     let total = model.light_total_with(c, ambient, diffuse, specular, pow);
-                    total.store(&mut first[o..o + L::LANES]);
+                    if stream {
+                        total.store_stream(&mut first[o..o + L::LANES]);
+                    } else {
+                        total.store(&mut first[o..o + L::LANES]);
+                    }
                 }
             }
         }
@@ -691,6 +722,9 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                 put::<L, TERMS>(first, second, k, ambient, diffuse, specular);
             }
         }
+    }
+    if stream {
+        L::stream_fence();
     }
 }
 
@@ -752,9 +786,13 @@ fn shade_into<L, M, P, const TERMS: bool>(
         };
     let mut tail = None;
     let (mut n_buf, mut v_buf, mut l_buf) = (None, None, None);
+    let outputs = if TERMS { 2 } else { 1 };
+    let stream = len * core::mem::size_of::<L::Scalar>() * outputs > STREAM_BYTES;
+    // Streaming stores need aligned outputs: a first block up to alignment.
+    let head = if stream { first.as_ptr().align_offset(L::LANES * core::mem::size_of::<L::Scalar>()) } else { 0 };
     let mut start = 0;
     while start < len {
-        let block = block_len::<L>(borrowable, len - start);
+        let block = if start == 0 && head > 0 && head < len { head } else { block_len::<L>(borrowable, len - start) };
         let chunks = block.div_ceil(L::LANES);
         let padded = chunks * L::LANES;
         let n = components(&mut n_buf, normals, start, block, padded);
@@ -806,6 +844,7 @@ fn shade_into<L, M, P, const TERMS: bool>(
                             lights: single,
                             first: &mut *sink.first,
                             second: &mut *sink.second,
+                            stream: stream && !partial,
                         })
                     }
                     LightsRepr::Uniform(many) => {
@@ -820,6 +859,7 @@ fn shade_into<L, M, P, const TERMS: bool>(
                             lights: many,
                             first: &mut *sink.first,
                             second: &mut *sink.second,
+                            stream: stream && !partial,
                         })
                     }
                     LightsRepr::PerSample {
@@ -843,6 +883,7 @@ fn shade_into<L, M, P, const TERMS: bool>(
                             lights: single,
                             first: &mut *sink.first,
                             second: &mut *sink.second,
+                            stream: stream && !partial,
                         })
                     }
                 }

@@ -29,6 +29,8 @@ use crate::vector::{debug_assert_unit, Vector3};
 
 /// What a constructor does with coefficients whose albedo would exceed 1.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum EnergyPolicy {
     /// Return [`Error::EnergyGain`] (TF Graphics asserts likewise).
     #[default]
@@ -366,6 +368,8 @@ impl<T: Real> Brdf<T> for ModifiedPhongBrdf<T> {
 
 /// The normalization of a [`BlinnPhongBrdf`]'s lobe `(N·H)^n`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum BlinnPhongNormalization {
     /// `(n+2)(n+4)/(8π(2^(−n/2)+n))` (F. Giesen's exact result): the
     /// specular albedo at normal incidence is exactly `k_s`.

@@ -52,6 +52,27 @@ pub trait Lane:
     /// Writes the lanes to `out[0..LANES]`. Precondition as [`load`](Self::load).
     fn store(self, out: &mut [Self::Scalar]);
 
+    /// As [`store`](Self::store), with a non-temporal hint (bypassing the
+    /// caches) where `out` is aligned to the register width and the
+    /// backend has such stores; a plain store otherwise. Follow a run of
+    /// these with [`stream_fence`](Self::stream_fence).
+    #[inline(always)]
+    fn store_stream(self, out: &mut [Self::Scalar]) {
+        self.store(out);
+    }
+
+    /// Orders the preceding non-temporal stores before any later store
+    /// (`sfence`); a no-op where there are none.
+    #[inline(always)]
+    fn stream_fence() {}
+
+    /// Hints that `values[offset..]` will be read soon. Never faults and
+    /// never reads: `offset` may lie past the end.
+    #[inline(always)]
+    fn prefetch(values: &[Self::Scalar], offset: usize) {
+        let _ = (values, offset);
+    }
+
     /// `a·b + c`. Fused (one rounding) on backends with FMA; a separate
     /// multiply and add (two roundings) on the others, including the scalar
     /// and portable lanes, where a software `fma` would cost ~20x. Rust never

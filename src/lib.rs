@@ -67,6 +67,8 @@ extern crate std;
 pub mod batch;
 mod blinn_phong;
 pub mod brdf;
+#[cfg(feature = "bytemuck")]
+mod bytemuck_impls;
 mod error;
 mod frame;
 mod glossy;
@@ -75,9 +77,14 @@ mod lambert;
 mod lane;
 mod light;
 mod model;
+#[cfg(feature = "rayon")]
+#[cfg_attr(docsrs, doc(cfg(feature = "rayon")))]
+pub mod parallel;
 mod phong;
 pub mod pow;
 mod real;
+#[cfg(feature = "serde")]
+mod serde_impls;
 pub mod simd;
 mod soa;
 mod vector;

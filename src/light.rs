@@ -92,6 +92,7 @@ impl<T: Real> Light<T> {
 /// ([`Terms::rgb`]). Every term is `≥ 0` for valid parameters and finite
 /// unit inputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Terms<T> {
     /// `k_a·I_a`.
     pub ambient: T,

@@ -132,6 +132,31 @@ impl Lane for F32x8 {
         unsafe { _mm256_storeu_ps(out.as_mut_ptr(), self.0) }
     }
     #[inline(always)]
+    fn store_stream(self, out: &mut [f32]) {
+        let out = &mut out[..8];
+        if out.as_ptr().align_offset(32) == 0 {
+            // SAFETY: `out` has exactly 8 elements and is 32-byte
+            // aligned, as the streaming store requires; the CPU has the
+            // instruction (module invariant).
+            unsafe { _mm256_stream_ps(out.as_mut_ptr(), self.0) }
+        } else {
+            self.store(out);
+        }
+    }
+    #[inline(always)]
+    fn stream_fence() {
+        // SAFETY: `sfence` has no preconditions; SSE is part of x86-64.
+        unsafe { _mm_sfence() }
+    }
+    #[inline(always)]
+    fn prefetch(values: &[f32], offset: usize) {
+        // `wrapping_add`: the address may lie past the slice; a prefetch
+        // never faults and never reads it in the abstract machine.
+        let address = values.as_ptr().wrapping_add(offset).cast::<i8>();
+        // SAFETY: a prefetch is only a hint; SSE is part of x86-64.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(address) }
+    }
+    #[inline(always)]
     fn mul_add(a: Self, b: Self, c: Self) -> Self {
         avx2!(Self(_mm256_fmadd_ps(a.0, b.0, c.0)))
     }
@@ -244,6 +269,31 @@ impl Lane for F64x4 {
         // SAFETY: `out` has exactly 4 elements, `storeu` is unaligned, and
         // AVX is present (module invariant).
         unsafe { _mm256_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn store_stream(self, out: &mut [f64]) {
+        let out = &mut out[..4];
+        if out.as_ptr().align_offset(32) == 0 {
+            // SAFETY: `out` has exactly 4 elements and is 32-byte
+            // aligned, as the streaming store requires; the CPU has the
+            // instruction (module invariant).
+            unsafe { _mm256_stream_pd(out.as_mut_ptr(), self.0) }
+        } else {
+            self.store(out);
+        }
+    }
+    #[inline(always)]
+    fn stream_fence() {
+        // SAFETY: `sfence` has no preconditions; SSE is part of x86-64.
+        unsafe { _mm_sfence() }
+    }
+    #[inline(always)]
+    fn prefetch(values: &[f64], offset: usize) {
+        // `wrapping_add`: the address may lie past the slice; a prefetch
+        // never faults and never reads it in the abstract machine.
+        let address = values.as_ptr().wrapping_add(offset).cast::<i8>();
+        // SAFETY: a prefetch is only a hint; SSE is part of x86-64.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(address) }
     }
     #[inline(always)]
     fn mul_add(a: Self, b: Self, c: Self) -> Self {

@@ -109,6 +109,31 @@ impl Lane for F32x4 {
         unsafe { _mm_storeu_ps(out.as_mut_ptr(), self.0) }
     }
     #[inline(always)]
+    fn store_stream(self, out: &mut [f32]) {
+        let out = &mut out[..4];
+        if out.as_ptr().align_offset(16) == 0 {
+            // SAFETY: `out` has exactly 4 elements and is 16-byte
+            // aligned, as the streaming store requires; the CPU has the
+            // instruction (module invariant).
+            unsafe { _mm_stream_ps(out.as_mut_ptr(), self.0) }
+        } else {
+            self.store(out);
+        }
+    }
+    #[inline(always)]
+    fn stream_fence() {
+        // SAFETY: `sfence` has no preconditions; SSE is part of x86-64.
+        unsafe { _mm_sfence() }
+    }
+    #[inline(always)]
+    fn prefetch(values: &[f32], offset: usize) {
+        // `wrapping_add`: the address may lie past the slice; a prefetch
+        // never faults and never reads it in the abstract machine.
+        let address = values.as_ptr().wrapping_add(offset).cast::<i8>();
+        // SAFETY: a prefetch is only a hint; SSE is part of x86-64.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(address) }
+    }
+    #[inline(always)]
     fn mul_add(a: Self, b: Self, c: Self) -> Self {
         a * b + c
     }
@@ -214,6 +239,31 @@ impl Lane for F64x2 {
         let out = &mut out[..2];
         // SAFETY: `out` has exactly 2 elements; `storeu` is unaligned.
         unsafe { _mm_storeu_pd(out.as_mut_ptr(), self.0) }
+    }
+    #[inline(always)]
+    fn store_stream(self, out: &mut [f64]) {
+        let out = &mut out[..2];
+        if out.as_ptr().align_offset(16) == 0 {
+            // SAFETY: `out` has exactly 2 elements and is 16-byte
+            // aligned, as the streaming store requires; the CPU has the
+            // instruction (module invariant).
+            unsafe { _mm_stream_pd(out.as_mut_ptr(), self.0) }
+        } else {
+            self.store(out);
+        }
+    }
+    #[inline(always)]
+    fn stream_fence() {
+        // SAFETY: `sfence` has no preconditions; SSE is part of x86-64.
+        unsafe { _mm_sfence() }
+    }
+    #[inline(always)]
+    fn prefetch(values: &[f64], offset: usize) {
+        // `wrapping_add`: the address may lie past the slice; a prefetch
+        // never faults and never reads it in the abstract machine.
+        let address = values.as_ptr().wrapping_add(offset).cast::<i8>();
+        // SAFETY: a prefetch is only a hint; SSE is part of x86-64.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(address) }
     }
     #[inline(always)]
     fn mul_add(a: Self, b: Self, c: Self) -> Self {
