@@ -29,7 +29,7 @@
 use crate::brdf::Brdf;
 use crate::error::Error;
 use crate::kernel::Cosines;
-use crate::lane::{InnerLoop, Lane};
+use crate::lane::{InnerLoop, Lane, Pair};
 use crate::light::Light;
 use crate::model::ShadingModel;
 use crate::pow::{AccuratePow, FastPow, PowFn, PowTier};
@@ -324,10 +324,10 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for ShadeJob<'_, M, T> {
     #[inline(always)]
     fn run<L: Lane<Scalar = T>>(self) {
         match self.tier {
-            PowTier::Accurate => shade::<L, M, _>(self, AccuratePow),
+            PowTier::Accurate => shade::<Pair<L>, M, _>(self, AccuratePow),
             PowTier::Fast => {
                 let pow = FastPow::new(self.model.lobe_exponent());
-                shade::<L, M, _>(self, pow)
+                shade::<Pair<Pair<L>>, M, _>(self, pow)
             }
         }
     }
@@ -359,10 +359,10 @@ impl<B: Brdf<T>, T: Real> Job<T> for BrdfJob<'_, B, T> {
     #[inline(always)]
     fn run<L: Lane<Scalar = T>>(self) {
         match self.tier {
-            PowTier::Accurate => eval_brdf::<L, B, _>(self, AccuratePow),
+            PowTier::Accurate => eval_brdf::<Pair<L>, B, _>(self, AccuratePow),
             PowTier::Fast => {
                 let pow = FastPow::new(self.brdf.lobe_exponent());
-                eval_brdf::<L, B, _>(self, pow)
+                eval_brdf::<Pair<L>, B, _>(self, pow)
             }
         }
     }
@@ -623,7 +623,7 @@ struct ShadeChunks<'a, 'o, L: Lane, M, P, V, S, const TERMS: bool> {
     stream: bool,
 }
 
-impl<L, M, P, V, S, const TERMS: bool> InnerLoop<L> for ShadeChunks<'_, '_, L, M, P, V, S, TERMS>
+impl<L, M, P, V, S, const TERMS: bool> InnerLoop for ShadeChunks<'_, '_, L, M, P, V, S, TERMS>
 where
     L: Lane,
     M: ShadingModel<L::Scalar>,
@@ -789,10 +789,20 @@ fn shade_into<L, M, P, const TERMS: bool>(
     let outputs = if TERMS { 2 } else { 1 };
     let stream = len * core::mem::size_of::<L::Scalar>() * outputs > STREAM_BYTES;
     // Streaming stores need aligned outputs: a first block up to alignment.
-    let head = if stream { first.as_ptr().align_offset(L::LANES * core::mem::size_of::<L::Scalar>()) } else { 0 };
+    let head = if stream {
+        first
+            .as_ptr()
+            .align_offset(L::LANES * core::mem::size_of::<L::Scalar>())
+    } else {
+        0
+    };
     let mut start = 0;
     while start < len {
-        let block = if start == 0 && head > 0 && head < len { head } else { block_len::<L>(borrowable, len - start) };
+        let block = if start == 0 && head > 0 && head < len {
+            head
+        } else {
+            block_len::<L>(borrowable, len - start)
+        };
         let chunks = block.div_ceil(L::LANES);
         let padded = chunks * L::LANES;
         let n = components(&mut n_buf, normals, start, block, padded);

@@ -94,7 +94,7 @@ pub trait Brdf<T: Real>: Copy {
     #[inline]
     #[must_use]
     fn eval_lanes<L: Lane<Scalar = T>>(&self, c: Cosines<L>, _pow: impl PowFn<T>) -> L {
-        const MAX_LANES: usize = 16;
+        const MAX_LANES: usize = 64;
         let mut n_dot_l = [T::ZERO; MAX_LANES];
         let mut n_dot_v = [T::ZERO; MAX_LANES];
         let mut l_dot_v = [T::ZERO; MAX_LANES];

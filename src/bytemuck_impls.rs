@@ -19,7 +19,7 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::light::Terms;
 use crate::soa::SoaVec3;
-use crate::wide::{MaskN, F32x16, F32x4, F32x8, F64x2, F64x4, F64x8};
+use crate::wide::{F32x16, F32x4, F32x8, F64x2, F64x4, F64x8, MaskN};
 
 macro_rules! pod_lanes {
     ($($lane:ident: [$t:ty; $n:literal]),* $(,)?) => {$(

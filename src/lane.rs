@@ -157,7 +157,7 @@ pub trait Lane:
     /// to itself (inlined into the whole batch driver, its pointers were
     /// spilled and reloaded every chunk).
     #[doc(hidden)]
-    fn run_inner<K: InnerLoop<Self>>(inner: K);
+    fn run_inner<K: InnerLoop>(inner: K);
 
     /// `self^exponent` in the accurate tier (see [`crate::pow`]).
     #[must_use]
@@ -169,9 +169,9 @@ pub trait Lane:
     fn pow_fast(self, exponent: Self::Scalar) -> Self;
 }
 
-/// A batch's inner loop over one lane type, for [`Lane::run_inner`].
+/// A batch's inner loop, for [`Lane::run_inner`].
 #[doc(hidden)]
-pub trait InnerLoop<L: Lane> {
+pub trait InnerLoop {
     /// The loop.
     fn run(self);
 }
@@ -272,7 +272,7 @@ macro_rules! impl_scalar_lane {
                 f(self)
             }
             #[inline(always)]
-            fn run_inner<K: InnerLoop<Self>>(inner: K) {
+            fn run_inner<K: InnerLoop>(inner: K) {
                 inner.run();
             }
             #[inline(always)]
@@ -303,3 +303,150 @@ impl_scalar_lane!(
     crate::pow::accurate_f64,
     crate::pow::fast_f64
 );
+
+/// Two lane values side by side, operated on together: a lane type of
+/// `2·L::LANES` lanes whose every operation is two independent ones.
+///
+/// Why: each chunk's `pow` is one long dependency chain (two Horner
+/// polynomials, ~130 cycles of latency on AVX-512), and the out-of-order
+/// window holds too few chunks to hide it; executing two chunks'
+/// instructions interleaved, op by op, doubles the work in flight. The
+/// results are exactly those of `L` lane by lane.
+#[derive(Clone, Copy, Debug)]
+pub struct Pair<L>(pub L, pub L);
+
+/// The mask of a [`Pair`].
+#[derive(Clone, Copy, Debug)]
+pub struct PairMask<M>(pub M, pub M);
+
+impl<M: BitOr<Output = M>> BitOr for PairMask<M> {
+    type Output = Self;
+    #[inline(always)]
+    fn bitor(self, rhs: Self) -> Self {
+        Self(self.0 | rhs.0, self.1 | rhs.1)
+    }
+}
+
+macro_rules! pair_binop {
+    ($tr:ident, $f:ident) => {
+        impl<L: Lane> $tr for Pair<L> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, rhs: Self) -> Self {
+                Self(self.0.$f(rhs.0), self.1.$f(rhs.1))
+            }
+        }
+    };
+}
+pair_binop!(Add, add);
+pair_binop!(Sub, sub);
+pair_binop!(Mul, mul);
+pair_binop!(Div, div);
+
+impl<L: Lane> sealed::Sealed for Pair<L> {}
+
+impl<L: Lane> Lane for Pair<L> {
+    type Scalar = L::Scalar;
+    type Mask = PairMask<L::Mask>;
+    type Wide = L::Wide;
+    const LANES: usize = 2 * L::LANES;
+
+    #[inline(always)]
+    fn splat(value: Self::Scalar) -> Self {
+        let v = L::splat(value);
+        Self(v, v)
+    }
+    #[inline(always)]
+    fn load(values: &[Self::Scalar]) -> Self {
+        let values = &values[..2 * L::LANES];
+        Self(L::load(values), L::load(&values[L::LANES..]))
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [Self::Scalar]) {
+        let out = &mut out[..2 * L::LANES];
+        self.0.store(out);
+        self.1.store(&mut out[L::LANES..]);
+    }
+    #[inline(always)]
+    fn store_stream(self, out: &mut [Self::Scalar]) {
+        let out = &mut out[..2 * L::LANES];
+        self.0.store_stream(out);
+        self.1.store_stream(&mut out[L::LANES..]);
+    }
+    #[inline(always)]
+    fn stream_fence() {
+        L::stream_fence();
+    }
+    #[inline(always)]
+    fn prefetch(values: &[Self::Scalar], offset: usize) {
+        L::prefetch(values, offset);
+        L::prefetch(values, offset + L::LANES);
+    }
+    #[inline(always)]
+    fn mul_add(a: Self, b: Self, c: Self) -> Self {
+        Self(L::mul_add(a.0, b.0, c.0), L::mul_add(a.1, b.1, c.1))
+    }
+    #[inline(always)]
+    fn le(self, rhs: Self) -> Self::Mask {
+        PairMask(self.0.le(rhs.0), self.1.le(rhs.1))
+    }
+    #[inline(always)]
+    fn lt(self, rhs: Self) -> Self::Mask {
+        PairMask(self.0.lt(rhs.0), self.1.lt(rhs.1))
+    }
+    #[inline(always)]
+    fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self {
+        Self(
+            L::select(mask.0, if_true.0, if_false.0),
+            L::select(mask.1, if_true.1, if_false.1),
+        )
+    }
+    #[inline(always)]
+    fn max0(self) -> Self {
+        Self(self.0.max0(), self.1.max0())
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Self(self.0.sqrt(), self.1.sqrt())
+    }
+    #[inline(always)]
+    fn round_int(self) -> Self {
+        Self(self.0.round_int(), self.1.round_int())
+    }
+    #[inline(always)]
+    fn exponent_mantissa(self) -> (Self, Self) {
+        let ((e0, m0), (e1, m1)) = (self.0.exponent_mantissa(), self.1.exponent_mantissa());
+        (Self(e0, e1), Self(m0, m1))
+    }
+    #[inline(always)]
+    fn frexp_centered(self) -> (Self, Self) {
+        let ((e0, m0), (e1, m1)) = (self.0.frexp_centered(), self.1.frexp_centered());
+        (Self(e0, e1), Self(m0, m1))
+    }
+    #[inline(always)]
+    fn scale_pow2(self, k: Self) -> Self {
+        Self(self.0.scale_pow2(k.0), self.1.scale_pow2(k.1))
+    }
+    #[inline(always)]
+    fn map_wide<F: WideFn<Self::Wide>>(self, f: &F) -> Self {
+        Self(self.0.map_wide(f), self.1.map_wide(f))
+    }
+    #[inline(always)]
+    fn map_lanes(self, f: impl Fn(Self::Scalar) -> Self::Scalar) -> Self {
+        Self(self.0.map_lanes(&f), self.1.map_lanes(&f))
+    }
+    #[inline(always)]
+    fn run_inner<K: InnerLoop>(inner: K) {
+        L::run_inner(inner);
+    }
+    #[inline(always)]
+    fn pow_accurate(self, exponent: Self::Scalar) -> Self {
+        // Per half: the f64 work goes through each half's `map_wide`.
+        Self(self.0.pow_accurate(exponent), self.1.pow_accurate(exponent))
+    }
+    #[inline(always)]
+    fn pow_fast(self, exponent: Self::Scalar) -> Self {
+        // On the pair itself, so that the two halves' polynomials interleave.
+        <Self::Scalar as Real>::pow_fast_lanes(self, exponent)
+    }
+}

@@ -83,6 +83,7 @@ pub mod parallel;
 mod phong;
 pub mod pow;
 mod real;
+pub mod sampling;
 #[cfg(feature = "serde")]
 mod serde_impls;
 pub mod simd;

@@ -179,7 +179,11 @@ fn slice<'a, T: Real>(directions: &Directions<'a, T>, range: Range<usize>) -> Di
 }
 
 /// `Error::LengthMismatch` unless `directions` is uniform or has `expected` samples.
-fn check(name: &'static str, directions: &Directions<'_, impl Real>, expected: usize) -> Result<(), Error> {
+fn check(
+    name: &'static str,
+    directions: &Directions<'_, impl Real>,
+    expected: usize,
+) -> Result<(), Error> {
     match directions.per_sample_len() {
         Some(len) if len != expected => Err(Error::LengthMismatch {
             name,
@@ -256,7 +260,14 @@ pub trait ParallelShading<T: Real>: ShadingModel<T> + Sync {
         let options = pinned(options)?;
         let len = diffuse.len();
         if !worth_splitting(len) {
-            return self.terms_batch(normals, view, &lights.to_batch(), diffuse, specular, options);
+            return self.terms_batch(
+                normals,
+                view,
+                &lights.to_batch(),
+                diffuse,
+                specular,
+                options,
+            );
         }
         validate(
             self,

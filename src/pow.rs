@@ -228,9 +228,12 @@ fn pow_poly<L: Lane, const NL: usize, const NE: usize>(
     let result = p.scale_pow2(k);
 
     let max_y = L::splat(<L::Scalar as Real>::MAX_EXP_POW2);
-    let result = L::select(y.lt(L::splat(y_min)), zero, result);
+    // Each mask is written so that the kept value is the "true" arm: a
+    // compare plus a zero-masked move on AVX-512, no mask inversion. A NaN
+    // `x` fails them all and is restored by the last select.
+    let result = L::select(L::splat(y_min).le(y), result, zero);
     let result = L::select(y.lt(max_y), result, infinity);
-    let result = L::select(x.le(zero), zero, result);
+    let result = L::select(zero.lt(x), result, zero);
     // NaN and +∞ pass through unchanged.
     L::select(x.lt(infinity), result, x)
 }

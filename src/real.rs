@@ -41,6 +41,16 @@ pub trait Real:
     + SubAssign
     + MulAssign
 {
+    /// The accurate-tier `pow` on any lanes of this scalar type.
+    #[doc(hidden)]
+    #[must_use]
+    fn pow_accurate_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L;
+
+    /// The fast-tier `pow` polynomial path on any lanes of this scalar type.
+    #[doc(hidden)]
+    #[must_use]
+    fn pow_fast_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L;
+
     /// The glam vector type with this scalar: `Vec3` for `f32`, `DVec3` for `f64`.
     type Vec3: Vector3<Scalar = Self>;
     /// The 16-byte aligned glam vector: `Vec3A` for `f32`; `DVec3` for `f64`
@@ -131,6 +141,14 @@ macro_rules! impl_real {
             const INFINITY: Self = $t::INFINITY;
             const MAX_EXP_POW2: Self = ($t::MAX_EXP - 1) as $t;
 
+            #[inline(always)]
+            fn pow_accurate_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L {
+                impl_real!(@pow $t, accurate)(x, exponent)
+            }
+            #[inline(always)]
+            fn pow_fast_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L {
+                impl_real!(@pow $t, fast)(x, exponent)
+            }
             #[inline]
             fn from_f64(value: f64) -> Self {
                 value as $t
@@ -197,6 +215,10 @@ macro_rules! impl_real {
             impl_real!(@libm $s, $libm_f)($x, $y)
         }
     }};
+    (@pow f32, accurate) => { crate::pow::accurate_f32 };
+    (@pow f32, fast) => { crate::pow::fast_f32 };
+    (@pow f64, accurate) => { crate::pow::accurate_f64 };
+    (@pow f64, fast) => { crate::pow::fast_f64 };
     (@libm f, sqrt) => { libm::sqrtf };
     (@libm f, pow) => { libm::powf };
     (@libm f, exp2) => { libm::exp2f };

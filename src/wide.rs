@@ -193,7 +193,7 @@ macro_rules! portable_lane {
                 self.map(f)
             }
             #[inline(always)]
-            fn run_inner<K: InnerLoop<Self>>(inner: K) {
+            fn run_inner<K: InnerLoop>(inner: K) {
                 inner.run();
             }
             #[inline(always)]
@@ -441,7 +441,7 @@ impl Lane for F32x16 {
         Self(core::array::from_fn(|i| f(self.0[i])))
     }
     #[inline(always)]
-    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+    fn run_inner<K: InnerLoop>(inner: K) {
         inner.run();
     }
     #[inline(always)]

@@ -11,7 +11,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, InnerLoop, Lane, WideFn};
+use crate::lane::{sealed, InnerLoop, Lane, Pair, WideFn};
 use crate::simd::Job;
 
 cpufeatures::new!(avx2_fma, "avx2", "fma");
@@ -110,7 +110,8 @@ const ROUND_NEAREST: i32 = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
 impl Lane for F32x8 {
     type Scalar = f32;
     type Mask = M32x8;
-    type Wide = F64x4;
+    /// The two `f64` halves as one [`Pair`], so their work interleaves.
+    type Wide = Pair<F64x4>;
     const LANES: usize = 8;
 
     #[inline(always)]
@@ -208,12 +209,12 @@ impl Lane for F32x8 {
         })
     }
     #[inline(always)]
-    fn map_wide<F: WideFn<F64x4>>(self, f: &F) -> Self {
+    fn map_wide<F: WideFn<Pair<F64x4>>>(self, f: &F) -> Self {
         let (lo, hi) = avx2!((
             F64x4(_mm256_cvtps_pd(_mm256_castps256_ps128(self.0))),
             F64x4(_mm256_cvtps_pd(_mm256_extractf128_ps::<1>(self.0))),
         ));
-        let (lo, hi) = (f.call(lo), f.call(hi));
+        let Pair(lo, hi) = f.call(Pair(lo, hi));
         avx2!(Self(_mm256_set_m128(
             _mm256_cvtpd_ps(hi.0),
             _mm256_cvtpd_ps(lo.0)
@@ -226,7 +227,7 @@ impl Lane for F32x8 {
         Self::load(&lanes.map(f))
     }
     #[inline(always)]
-    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+    fn run_inner<K: InnerLoop>(inner: K) {
         // SAFETY: a value of this lane type exists only after the CPU
         // features were detected (module invariant).
         unsafe { inner_f32x8(inner) }
@@ -365,7 +366,7 @@ impl Lane for F64x4 {
         Self::load(&lanes.map(f))
     }
     #[inline(always)]
-    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+    fn run_inner<K: InnerLoop>(inner: K) {
         // SAFETY: a value of this lane type exists only after the CPU
         // features were detected (module invariant).
         unsafe { inner_f64x4(inner) }
@@ -413,13 +414,13 @@ pub(crate) fn run_f64<J: Job<f64>>(job: J) -> Result<J::Output, J> {
 /// [`Lane::run_inner`]'s function for [`F32x8`].
 #[target_feature(enable = "avx2,fma")]
 #[inline(never)]
-fn inner_f32x8<K: InnerLoop<F32x8>>(inner: K) {
+fn inner_f32x8<K: InnerLoop>(inner: K) {
     inner.run();
 }
 
 /// [`Lane::run_inner`]'s function for [`F64x4`].
 #[target_feature(enable = "avx2,fma")]
 #[inline(never)]
-fn inner_f64x4<K: InnerLoop<F64x4>>(inner: K) {
+fn inner_f64x4<K: InnerLoop>(inner: K) {
     inner.run();
 }

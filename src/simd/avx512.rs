@@ -18,7 +18,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, InnerLoop, Lane, WideFn};
+use crate::lane::{sealed, InnerLoop, Lane, Pair, WideFn};
 use crate::simd::Job;
 
 cpufeatures::new!(avx512f, "avx512f");
@@ -122,7 +122,8 @@ const ROUND_NEAREST: i32 = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
 impl Lane for F32x16 {
     type Scalar = f32;
     type Mask = M16;
-    type Wide = F64x8;
+    /// The two `f64` halves as one [`Pair`], so their work interleaves.
+    type Wide = Pair<F64x8>;
     const LANES: usize = 16;
 
     #[inline(always)]
@@ -222,14 +223,14 @@ impl Lane for F32x16 {
         })
     }
     #[inline(always)]
-    fn map_wide<F: WideFn<F64x8>>(self, f: &F) -> Self {
+    fn map_wide<F: WideFn<Pair<F64x8>>>(self, f: &F) -> Self {
         let (lo, hi) = avx512!((
             F64x8(_mm512_cvtps_pd(_mm512_castps512_ps256(self.0))),
             F64x8(_mm512_cvtps_pd(_mm256_castpd_ps(
                 _mm512_extractf64x4_pd::<1>(_mm512_castps_pd(self.0))
             ))),
         ));
-        let (lo, hi) = (f.call(lo), f.call(hi));
+        let Pair(lo, hi) = f.call(Pair(lo, hi));
         avx512!({
             let lo = _mm256_castps_pd(_mm512_cvtpd_ps(lo.0));
             let hi = _mm256_castps_pd(_mm512_cvtpd_ps(hi.0));
@@ -246,7 +247,7 @@ impl Lane for F32x16 {
         Self::load(&lanes.map(f))
     }
     #[inline(always)]
-    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+    fn run_inner<K: InnerLoop>(inner: K) {
         // SAFETY: a value of this lane type exists only after the CPU
         // features were detected (module invariant).
         unsafe { inner_f32x16(inner) }
@@ -374,7 +375,7 @@ impl Lane for F64x8 {
         Self::load(&lanes.map(f))
     }
     #[inline(always)]
-    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+    fn run_inner<K: InnerLoop>(inner: K) {
         // SAFETY: a value of this lane type exists only after the CPU
         // features were detected (module invariant).
         unsafe { inner_f64x8(inner) }
@@ -422,13 +423,13 @@ pub(crate) fn run_f64<J: Job<f64>>(job: J) -> Result<J::Output, J> {
 /// [`Lane::run_inner`]'s function for [`F32x16`].
 #[target_feature(enable = "avx512f")]
 #[inline(never)]
-fn inner_f32x16<K: InnerLoop<F32x16>>(inner: K) {
+fn inner_f32x16<K: InnerLoop>(inner: K) {
     inner.run();
 }
 
 /// [`Lane::run_inner`]'s function for [`F64x8`].
 #[target_feature(enable = "avx512f")]
 #[inline(never)]
-fn inner_f64x8<K: InnerLoop<F64x8>>(inner: K) {
+fn inner_f64x8<K: InnerLoop>(inner: K) {
     inner.run();
 }

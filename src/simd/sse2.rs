@@ -7,7 +7,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, InnerLoop, Lane, WideFn};
+use crate::lane::{sealed, InnerLoop, Lane, Pair, WideFn};
 use crate::simd::Job;
 
 /// 4 `f32` lanes in an SSE register.
@@ -88,7 +88,8 @@ impl BitOr for M64x2 {
 impl Lane for F32x4 {
     type Scalar = f32;
     type Mask = M32x4;
-    type Wide = F64x2;
+    /// The two `f64` halves as one [`Pair`], so their work interleaves.
+    type Wide = Pair<F64x2>;
     const LANES: usize = 4;
 
     #[inline(always)]
@@ -189,9 +190,10 @@ impl Lane for F32x4 {
         })
     }
     #[inline(always)]
-    fn map_wide<F: WideFn<F64x2>>(self, f: &F) -> Self {
-        let lo = f.call(sse2!(F64x2(_mm_cvtps_pd(self.0))));
-        let hi = f.call(sse2!(F64x2(_mm_cvtps_pd(_mm_movehl_ps(self.0, self.0)))));
+    fn map_wide<F: WideFn<Pair<F64x2>>>(self, f: &F) -> Self {
+        let lo = sse2!(F64x2(_mm_cvtps_pd(self.0)));
+        let hi = sse2!(F64x2(_mm_cvtps_pd(_mm_movehl_ps(self.0, self.0))));
+        let Pair(lo, hi) = f.call(Pair(lo, hi));
         sse2!(Self(_mm_movelh_ps(_mm_cvtpd_ps(lo.0), _mm_cvtpd_ps(hi.0))))
     }
     #[inline(always)]
@@ -201,7 +203,7 @@ impl Lane for F32x4 {
         Self::load(&lanes.map(f))
     }
     #[inline(always)]
-    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+    fn run_inner<K: InnerLoop>(inner: K) {
         inner_f32x4(inner);
     }
     #[inline(always)]
@@ -344,7 +346,7 @@ impl Lane for F64x2 {
         Self::load(&lanes.map(f))
     }
     #[inline(always)]
-    fn run_inner<K: InnerLoop<Self>>(inner: K) {
+    fn run_inner<K: InnerLoop>(inner: K) {
         inner_f64x2(inner);
     }
     #[inline(always)]
@@ -371,12 +373,12 @@ pub(crate) fn run_f64<J: Job<f64>>(job: J) -> J::Output {
 
 /// [`Lane::run_inner`]'s function for [`F32x4`].
 #[inline(never)]
-fn inner_f32x4<K: InnerLoop<F32x4>>(inner: K) {
+fn inner_f32x4<K: InnerLoop>(inner: K) {
     inner.run();
 }
 
 /// [`Lane::run_inner`]'s function for [`F64x2`].
 #[inline(never)]
-fn inner_f64x2<K: InnerLoop<F64x2>>(inner: K) {
+fn inner_f64x2<K: InnerLoop>(inner: K) {
     inner.run();
 }
