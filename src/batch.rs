@@ -787,7 +787,7 @@ fn shade_into<L, M, P, const TERMS: bool>(
     let mut tail = None;
     let (mut n_buf, mut v_buf, mut l_buf) = (None, None, None);
     let outputs = if TERMS { 2 } else { 1 };
-    let stream = len * core::mem::size_of::<L::Scalar>() * outputs > STREAM_BYTES;
+    let stream = core::mem::size_of_val(first) * outputs > STREAM_BYTES;
     // Streaming stores need aligned outputs: a first block up to alignment.
     let head = if stream {
         first
