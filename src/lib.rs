@@ -100,7 +100,7 @@ pub use crate::error::Error;
 pub use crate::frame::{angle_between, spherical_direction, Frame};
 pub use crate::kernel::Cosines;
 pub use crate::lambert::Lambert;
-pub use crate::lane::Lane;
+pub use crate::lane::{Lane, Pair, PairMask};
 pub use crate::light::{ColoredLight, Light, SurfaceColor, Terms};
 pub use crate::model::ShadingModel;
 pub use crate::phong::Phong;

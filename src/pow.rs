@@ -24,6 +24,28 @@
 //! (≤ 1 ULP; the correctly rounded `f32` of an `f64` `powf` is the oracle,
 //! and double rounding can only matter within 2^-29 ULP of a midpoint).
 //!
+//! # What costs the time
+//!
+//! Counted in the AVX-512 code of a Phong batch (16 `f32` lanes per
+//! register), per register of samples:
+//!
+//! - fast tier: ~36 vector instructions (3 for the centred `frexp`, 9 FMAs
+//!   for `P`, 5 for `Q`, `round`, `scalef`, 4 compare-and-selects), against
+//!   ~20 for the rest of Phong (three dot products, `R·V`, clamps, the
+//!   no-highlight select) and 6 loads;
+//! - accurate tier: the same steps on two `f64` registers (13 + 7
+//!   polynomial terms each) plus 4 conversions: ~2.5x the fast tier's work.
+//!
+//! The instructions are cheap; the dependency chain is not: one register's
+//! `pow` is ~30 dependent operations (~130 cycles at 4 cycles each), and the
+//! out-of-order window holds only two or three such chains. The batch
+//! driver therefore runs the kernels on [`Pair`](crate::Pair) lanes —
+//! two registers (four in the fast tier) whose instructions interleave op
+//! by op — which measured 1.2x–1.3x faster on the AVX-512 machine this was
+//! tuned on. Integral exponents take `⌈log2 α⌉ + popcount(α) − 1`
+//! multiplications instead (α = 32: 5), about half the fast tier's time.
+//! `BENCHMARKS.md` has the measured table.
+//!
 //! # Special cases (both tiers, every backend)
 //!
 //! - `x^0 = 1` for every `x` (also `0^0` and NaN⁰, as IEEE `pow`);
