@@ -48,10 +48,13 @@
 //! (`c₀ = w^(1/(m+1))`, then `c = c₀·(1 + (w − c₀^(m+1))/((m+1)·c₀^(m+1)))`,
 //! `w = 1 − u₁`), so that `1 − c`, which sets the angle from the axis, is
 //! accurate to a few ULP **relative** even for narrow lobes (the plain
-//! `sin α = √(1 − c²)` would lose `log2(n)/2` bits). Measured in the tests
-//! (`tests/sampling.rs`): the `f32` direction is within `5·10⁻⁷` rad of the
-//! `f64` one for the same `u` and `n ≤ 10⁴`; `f64` directions are unit to
-//! `4·10⁻¹⁶`.
+//! `sin α = √(1 − c²)` would lose about `log2(n)/2` bits: `6·10⁻⁶` rad in
+//! `f32` at `n = 10⁴`). Measured in the tests (`tests/sampling.rs`), for the
+//! same `u` and `n ≤ 10⁴`: `f32` directions are within `10⁻⁶` rad of the
+//! `f64` ones (`3·10⁻⁶` for Blinn-Phong, whose reflection about `H` doubles
+//! `H`'s error), and the error does not grow with `n`; `f64` directions are
+//! unit to `10⁻¹⁵` (4ε). For `u₁` on the `2⁻⁵³` (`2⁻²⁴`) grid of the usual
+//! generators `1 − u₁` is exact; other inputs are rounded there first.
 //!
 //! ```
 //! use shading::sampling::{LobeSampler, PhongLobe};
@@ -89,7 +92,7 @@ use self::detail::{Mixture, Sealed, Shape};
 
 /// Taylor coefficients of `sin(2πf)/f` in powers of `f²`, `f64` set:
 /// `(−1)^k (2π)^(2k+1)/(2k+1)!`, `k = 0..8` (40-digit values rounded).
-#[allow(clippy::excessive_precision)]
+#[allow(clippy::excessive_precision, clippy::approx_constant)]
 const SIN_F64: [f64; 9] = [
     6.283_185_307_179_586_476_925_287,
     -41.341_702_240_399_760_233_968_42,
@@ -124,15 +127,22 @@ const COS_F32: [f64; 6] = [
     COS_F64[0], COS_F64[1], COS_F64[2], COS_F64[3], COS_F64[4], COS_F64[5],
 ];
 
+/// Every lane set to the `f64` constant `x`, rounded (folded at compile
+/// time). A function, not a closure: closures do not inherit a backend's
+/// target features.
+#[inline(always)]
+fn splat<L: Lane>(x: f64) -> L {
+    L::splat(<L::Scalar as Real>::from_f64(x))
+}
+
 /// `c[0] + x·(c[1] + x·(…))` with fusable steps.
 #[inline(always)]
 fn horner<L: Lane, const N: usize>(x: L, c: &[f64; N]) -> L {
-    let coefficient = |i: usize| L::splat(<L::Scalar as Real>::from_f64(c[i]));
-    let mut acc = coefficient(N - 1);
+    let mut acc = splat::<L>(c[N - 1]);
     let mut i = N - 1;
     while i > 0 {
         i -= 1;
-        acc = L::mul_add(acc, x, coefficient(i));
+        acc = L::mul_add(acc, x, splat(c[i]));
     }
     acc
 }
@@ -158,9 +168,11 @@ fn is_f32<T: Real>() -> bool {
 /// Domain: finite `u` with `|u| < 2^20` (`f32`) or `2^49` (`f64`); beyond,
 /// the result is unspecified (but finite for finite `u`). NaN gives NaN.
 ///
-/// Error (measured in `tests/sampling.rs` against a double-double
-/// reference over `u ∈ [0, 1)`): ≤ 2 ULP of the exact result for `f32` and `f64`
-/// each, and `sin² + cos²` within `4ε` of 1.
+/// Error: ≤ 2 ULP of the exact value (measured in `tests/sampling.rs`
+/// against a double-double reference, over `u ∈ [0, 1)` and beyond: at most
+/// 1.72 ULP for `f32`, 1.57 ULP for `f64`), and `|sin² + cos² − 1| ≤ 2ε`.
+/// (The FMA backends fuse the Horner steps; their results are not
+/// measured separately.)
 ///
 /// ```
 /// use shading::sampling::sin_cos_turns;
@@ -176,7 +188,7 @@ fn is_f32<T: Real>() -> bool {
 #[inline(always)]
 #[must_use]
 pub fn sin_cos_turns<L: Lane>(u: L) -> (L, L) {
-    let s = |x: f64| L::splat(<L::Scalar as Real>::from_f64(x));
+    let s = splat::<L>;
     let q = (u * s(4.0)).round_int();
     // u − q/4 and q − 4·round(q/4): both products are exact and the
     // differences representable (Sterbenz), so fused or not they are exact.
@@ -319,7 +331,8 @@ mod detail {
 impl<T: Real> Mixture<T> {
     /// The mixture with specular probability `p_spec` and exponent `n`.
     fn new(shape: Shape, p_spec: f64, exponent: f64) -> Self {
-        let p = if shape == Shape::Diffuse || !(p_spec > 0.0) {
+        let positive = p_spec > 0.0; // false for NaN
+        let p = if shape == Shape::Diffuse || !positive {
             0.0
         } else {
             p_spec.min(1.0)
@@ -560,13 +573,13 @@ where
 // ===========================================================================
 
 #[inline(always)]
-fn soa<T: Real>(v: T::Vec3) -> SoaVec3<T> {
+fn soa<V: Vector3>(v: V) -> SoaVec3<V::Scalar> {
     SoaVec3::splat(v)
 }
 
 #[inline(always)]
-fn vec3<T: Real>(v: SoaVec3<T>) -> T::Vec3 {
-    <T::Vec3 as Vector3>::new(v.x, v.y, v.z)
+fn vec3<V: Vector3>(v: SoaVec3<V::Scalar>) -> V {
+    V::new(v.x, v.y, v.z)
 }
 
 /// `atan2(y, x)/2π` in `[0, 1)` (computed in `f64`, rounded once; `1`
@@ -599,7 +612,8 @@ fn clamp<T: Real>(t: T, lo: T, hi: T) -> T {
 fn invert_cosine<T: Real>(n: SoaVec3<T>, l: SoaVec3<T>) -> Option<[T; 2]> {
     let (t, b) = basis(n);
     let (x, y, z) = (l.dot(t), l.dot(b), l.dot(n));
-    if !(z > T::ZERO) {
+    let above = z > T::ZERO;
+    if !above {
         return None;
     }
     let r2 = x * x + y * y;
@@ -608,6 +622,10 @@ fn invert_cosine<T: Real>(n: SoaVec3<T>, l: SoaVec3<T>) -> Option<[T; 2]> {
 }
 
 /// The specular lobe's `u` for `l` (`None` outside the lobe's hemisphere).
+///
+/// `u₁ = 1 − c^(m+1)` is computed in `f64` as `−expm1((m+1)·log1p(−(1 − c)))`
+/// with `1 − c = sin²α/(1 + c)` from the local coordinates, so it keeps its
+/// relative accuracy near the pole (`u₁ → 0`).
 fn invert_specular<T: Real>(
     mx: &Mixture<T>,
     n: SoaVec3<T>,
@@ -617,37 +635,39 @@ fn invert_specular<T: Real>(
     let (axis, d) = match mx.shape {
         Shape::Diffuse => return None,
         Shape::Phong => (v.reflect(n), l),
-        Shape::BlinnPhong => (n, (l + v).normalize()),
+        Shape::BlinnPhong => (n, l + v),
     };
     let (t, b) = basis(axis);
     let (x, y, z) = (d.dot(t), d.dot(b), d.dot(axis));
-    if !(z > T::ZERO) {
+    let above = z > T::ZERO;
+    if !above {
         return None;
     }
-    let u1 = clamp(
-        T::ONE - Real::powf(clamp(z, T::ZERO, T::ONE), mx.m_plus_1),
-        T::ZERO,
-        below_one(),
-    );
-    Some([u1, turns(y, x)])
+    let (xf, yf, zf) = (x.to_f64(), y.to_f64(), z.to_f64());
+    let r2 = xf * xf + yf * yf;
+    let len2 = r2 + zf * zf;
+    let c = zf / len2.sqrt();
+    let one_minus_c = r2 / len2 / (1.0 + c);
+    let u1 = -libm::expm1(mx.m_plus_1.to_f64() * libm::log1p(-one_minus_c));
+    Some([clamp(T::from_f64(u1), T::ZERO, below_one()), turns(y, x)])
 }
 
 /// A lobe's scalar sample: the kernel on one lane.
-fn lobe_sample<T: Real>(
-    mx: &Mixture<T>,
-    n: T::Vec3,
-    v: T::Vec3,
-    u: [T; 2],
+fn lobe_sample<V: Vector3>(
+    mx: &Mixture<V::Scalar>,
+    n: V,
+    v: V,
+    u: [V::Scalar; 2],
     view_check: bool,
-) -> Option<LobeSample<T>> {
+) -> Option<LobeSample<V>> {
     debug_assert_unit(n, "n");
     if view_check {
         debug_assert_unit(v, "v");
     }
-    let (n, v) = (soa::<T>(n), soa::<T>(v));
-    let (l, _) = sample_lanes::<T, _>(mx, n, v, u[0], u[1], LibmPow);
+    let (n, v) = (soa(n), soa(v));
+    let (l, _) = sample_lanes(mx, n, v, u[0], u[1], LibmPow);
     let pdf = pdf_lanes(mx, n.cosines(l, v), LibmPow, view_check);
-    if pdf > T::ZERO {
+    if pdf > <V::Scalar as Real>::ZERO {
         Some(LobeSample { l: vec3(l), pdf })
     } else {
         None
@@ -655,10 +675,10 @@ fn lobe_sample<T: Real>(
 }
 
 /// A lobe's scalar density.
-fn lobe_pdf<T: Real>(mx: &Mixture<T>, n: T::Vec3, v: T::Vec3, l: T::Vec3, view_check: bool) -> T {
+fn lobe_pdf<V: Vector3>(mx: &Mixture<V::Scalar>, n: V, v: V, l: V, view_check: bool) -> V::Scalar {
     debug_assert_unit(n, "n");
     debug_assert_unit(l, "l");
-    pdf_lanes(mx, soa::<T>(n).cosines(soa(l), soa(v)), LibmPow, view_check)
+    pdf_lanes(mx, soa(n).cosines(soa(l), soa(v)), LibmPow, view_check)
 }
 
 // ===========================================================================
@@ -670,20 +690,24 @@ fn lobe_pdf<T: Real>(mx: &Mixture<T>, n: T::Vec3, v: T::Vec3, l: T::Vec3, view_c
 /// ```
 /// use shading::sampling::{CosineLobe, LobeSampler};
 /// use shading::Vec3;
-/// let s = CosineLobe.sample(Vec3::Z, Vec3::Z, [0.36, 0.0]).unwrap();
+/// let s = CosineLobe.sample(Vec3::Z, Vec3::Z, [0.36f32, 0.0]).unwrap();
 /// assert!((s.l - Vec3::new(0.6, 0.0, 0.8)).length() < 1e-6);
 /// assert!((s.pdf - 0.8 / core::f32::consts::PI).abs() < 1e-7);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LobeSample<T: Real = f32> {
+pub struct LobeSample<V: Vector3 = crate::Vec3> {
     /// The direction `L` (unit, `N·L > 0`).
-    pub l: T::Vec3,
+    pub l: V,
     /// Its density in 1/sr, `> 0`: the lobe's `pdf(n, v, l)` bit for bit.
-    pub pdf: T,
+    pub pdf: V::Scalar,
 }
 
 /// A lobe that samples directions `L` from `u ∈ [0, 1)²`, with the density
 /// of what it samples and the inverse map. See the [module docs](self).
+///
+/// Generic over the glam vector type `V` ([`Vec3`](crate::Vec3),
+/// [`Vec3A`](crate::Vec3A), [`DVec3`](crate::DVec3)), inferred from the
+/// arguments; the lobes are computed in `V::Scalar`.
 ///
 /// The contract, for unit `n`, `v` and `u ∈ [0, 1)²`:
 ///
@@ -697,7 +721,7 @@ pub struct LobeSample<T: Real = f32> {
 /// ```
 /// use shading::sampling::{BlinnPhongLobe, CosineLobe, LobeSampler, PhongLobe};
 /// use shading::Vec3;
-/// fn mean_cos(lobe: &impl LobeSampler<f32>) -> f32 {
+/// fn mean_cos(lobe: &impl LobeSampler<Vec3>) -> f32 {
 ///     let (n, v) = (Vec3::Z, Vec3::Z);
 ///     let k = 64;
 ///     let mut sum = 0.0;
@@ -712,31 +736,66 @@ pub struct LobeSample<T: Real = f32> {
 /// assert!(mean_cos(&BlinnPhongLobe::new(100.0)?) > 0.95); // 2·102/104 − 1
 /// # Ok::<(), shading::Error>(())
 /// ```
-pub trait LobeSampler<T: Real> {
+pub trait LobeSampler<V: Vector3> {
     /// A direction `L` from `u = [u₁, u₂] ∈ [0, 1)²` for the view `v`, with
     /// its density, or `None` (no sample: `L` or `V` not above the surface).
     ///
     /// Preconditions: `n`, `v` unit (checked by `debug_assert!`), `u` in
     /// `[0, 1)²` (outside, the result is unspecified; never a panic).
     /// Error: see the [module docs](self#accuracy).
+    ///
+    /// ```
+    /// use shading::sampling::{LobeSampler, PhongLobe};
+    /// use shading::Vec3;
+    /// let lobe = PhongLobe::new(1.0f32)?;
+    /// let v = Vec3::new(0.6, 0.0, 0.8);
+    /// assert!(lobe.sample(Vec3::Z, v, [0.0, 0.0]).is_some()); // L = R
+    /// assert!(lobe.sample(Vec3::Z, -v, [0.0, 0.0]).is_none()); // V below
+    /// # Ok::<(), shading::Error>(())
+    /// ```
     #[must_use]
-    fn sample(&self, n: T::Vec3, v: T::Vec3, u: [T; 2]) -> Option<LobeSample<T>>;
+    fn sample(&self, n: V, v: V, u: [V::Scalar; 2]) -> Option<LobeSample<V>>;
 
     /// The density (1/sr) with which [`sample`](Self::sample) returns `l`:
     /// 0 where it never does. Preconditions: `n`, `l`, `v` unit. Error: a
     /// few ULP plus `pow`'s (1 ULP), relative.
+    ///
+    /// ```
+    /// use shading::sampling::{LobeSampler, PhongLobe};
+    /// use shading::DVec3;
+    /// let lobe = PhongLobe::new(3.0f64)?;
+    /// let (n, l) = (DVec3::Z, DVec3::new(0.6, 0.0, 0.8));
+    /// let expected = 4.0 / (2.0 * core::f64::consts::PI) * 0.8f64.powi(3); // R = N
+    /// assert!((lobe.pdf(n, n, l) - expected).abs() < 1e-15);
+    /// assert_eq!(lobe.pdf(n, n, -l), 0.0);
+    /// # Ok::<(), shading::Error>(())
+    /// ```
     #[must_use]
-    fn pdf(&self, n: T::Vec3, v: T::Vec3, l: T::Vec3) -> T;
+    fn pdf(&self, n: V, v: V, l: V) -> V::Scalar;
 
     /// The `u ∈ [0, 1)²` that [`sample`](Self::sample) maps to `l`, or
     /// `None` where no `u` does (`l` outside the lobe's support). At the
     /// lobe's pole every `u₂` maps to the same `l`; `0` is returned.
     ///
-    /// Conditioning: `u₁` moves by about `(m+1)(1 − u₁)·δ` for a change `δ`
-    /// of the polar cosine (`m = 1`, `n`, `n + 1` for the three lobes), so
-    /// narrow lobes round-trip `u₁` to `(m+1)·ε` rather than `ε`.
+    /// Conditioning: `u₁ = 1 − c^(m+1)` moves by `(m+1)(1 − u₁)/c·δ` for a
+    /// change `δ` of the polar cosine `c` (`m = 1`, `n`, `n + 1` for the
+    /// three lobes), so narrow lobes round-trip `u₁` to about `(m+1)·ε`
+    /// rather than `ε`; `u₂` to `ε/sin α`. Computed in `f64` (`atan2`,
+    /// `expm1`, `log1p` of the `libm` crate).
+    ///
+    /// ```
+    /// use shading::sampling::{BlinnPhongLobe, LobeSampler};
+    /// use shading::DVec3;
+    /// let lobe = BlinnPhongLobe::new(40.0f64)?;
+    /// let (n, v) = (DVec3::Z, DVec3::new(0.0, 0.6, 0.8));
+    /// let s = lobe.sample(n, v, [0.25, 0.125]).unwrap();
+    /// let u = lobe.invert(n, v, s.l).unwrap();
+    /// assert!((u[0] - 0.25).abs() < 1e-12 && (u[1] - 0.125).abs() < 1e-12);
+    /// assert!(lobe.invert(n, v, -v).is_none());
+    /// # Ok::<(), shading::Error>(())
+    /// ```
     #[must_use]
-    fn invert(&self, n: T::Vec3, v: T::Vec3, l: T::Vec3) -> Option<[T; 2]>;
+    fn invert(&self, n: V, v: V, l: V) -> Option<[V::Scalar; 2]>;
 }
 
 /// Cosine-weighted hemisphere sampling around `N`, the importance sampler
@@ -759,20 +818,20 @@ pub trait LobeSampler<T: Real> {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct CosineLobe;
 
-impl<T: Real> LobeSampler<T> for CosineLobe {
+impl<V: Vector3> LobeSampler<V> for CosineLobe {
     #[inline]
-    fn sample(&self, n: T::Vec3, v: T::Vec3, u: [T; 2]) -> Option<LobeSample<T>> {
+    fn sample(&self, n: V, v: V, u: [V::Scalar; 2]) -> Option<LobeSample<V>> {
         lobe_sample(&Mixture::diffuse(), n, v, u, false)
     }
 
     #[inline]
-    fn pdf(&self, n: T::Vec3, v: T::Vec3, l: T::Vec3) -> T {
+    fn pdf(&self, n: V, v: V, l: V) -> V::Scalar {
         lobe_pdf(&Mixture::diffuse(), n, v, l, false)
     }
 
     #[inline]
-    fn invert(&self, n: T::Vec3, _v: T::Vec3, l: T::Vec3) -> Option<[T; 2]> {
-        invert_cosine(soa::<T>(n), soa::<T>(l))
+    fn invert(&self, n: V, _v: V, l: V) -> Option<[V::Scalar; 2]> {
+        invert_cosine(soa(n), soa(l))
     }
 }
 
@@ -784,6 +843,7 @@ impl<T: Real> LobeSampler<T> for CosineLobe {
 /// the surface is **no sample**, so `p` is 0 where `N·L ≤ 0` and
 /// `∫ p dω = P(N·L > 0)`, 1 at normal incidence and less elsewhere. Also
 /// no sample where `N·V ≤ 0`. `n = 0` is the uniform hemisphere around `R`.
+/// Error: see the [module docs](self#accuracy).
 ///
 /// ```
 /// use shading::sampling::{LobeSampler, PhongLobe};
@@ -843,19 +903,19 @@ impl<T: Real> PhongLobe<T> {
     }
 }
 
-impl<T: Real> LobeSampler<T> for PhongLobe<T> {
+impl<T: Real, V: Vector3<Scalar = T>> LobeSampler<V> for PhongLobe<T> {
     #[inline]
-    fn sample(&self, n: T::Vec3, v: T::Vec3, u: [T; 2]) -> Option<LobeSample<T>> {
+    fn sample(&self, n: V, v: V, u: [T; 2]) -> Option<LobeSample<V>> {
         lobe_sample(&self.mixture(), n, v, u, true)
     }
 
     #[inline]
-    fn pdf(&self, n: T::Vec3, v: T::Vec3, l: T::Vec3) -> T {
+    fn pdf(&self, n: V, v: V, l: V) -> T {
         lobe_pdf(&self.mixture(), n, v, l, true)
     }
 
     #[inline]
-    fn invert(&self, n: T::Vec3, v: T::Vec3, l: T::Vec3) -> Option<[T; 2]> {
+    fn invert(&self, n: V, v: V, l: V) -> Option<[T; 2]> {
         invert_lobe(&self.mixture(), n, v, l)
     }
 }
@@ -869,7 +929,8 @@ impl<T: Real> LobeSampler<T> for PhongLobe<T> {
 /// `∫ p_H dω_H = 1`; directions reflected below the surface (among them all
 /// `V·H ≤ 0`) are **no sample**, so `∫ p dω = P(N·L > 0) < 1`; at normal
 /// incidence exactly `1 − 2^(−(n+2)/2)` (`N·L > 0` iff `θ_H < 45°`). Also no
-/// sample where `N·V ≤ 0`.
+/// sample where `N·V ≤ 0`. Error: see the [module docs](self#accuracy);
+/// the reflection about `H` at most doubles `H`'s angular error.
 ///
 /// ```
 /// use shading::sampling::{BlinnPhongLobe, LobeSampler};
@@ -924,27 +985,28 @@ impl<T: Real> BlinnPhongLobe<T> {
     }
 }
 
-impl<T: Real> LobeSampler<T> for BlinnPhongLobe<T> {
+impl<T: Real, V: Vector3<Scalar = T>> LobeSampler<V> for BlinnPhongLobe<T> {
     #[inline]
-    fn sample(&self, n: T::Vec3, v: T::Vec3, u: [T; 2]) -> Option<LobeSample<T>> {
+    fn sample(&self, n: V, v: V, u: [T; 2]) -> Option<LobeSample<V>> {
         lobe_sample(&self.mixture(), n, v, u, true)
     }
 
     #[inline]
-    fn pdf(&self, n: T::Vec3, v: T::Vec3, l: T::Vec3) -> T {
+    fn pdf(&self, n: V, v: V, l: V) -> T {
         lobe_pdf(&self.mixture(), n, v, l, true)
     }
 
     #[inline]
-    fn invert(&self, n: T::Vec3, v: T::Vec3, l: T::Vec3) -> Option<[T; 2]> {
+    fn invert(&self, n: V, v: V, l: V) -> Option<[T; 2]> {
         invert_lobe(&self.mixture(), n, v, l)
     }
 }
 
 /// The specular lobe's inverse, `None` unless `N·L > 0` and `N·V > 0`.
-fn invert_lobe<T: Real>(mx: &Mixture<T>, n: T::Vec3, v: T::Vec3, l: T::Vec3) -> Option<[T; 2]> {
-    let (n, v, l) = (soa::<T>(n), soa::<T>(v), soa::<T>(l));
-    if !(n.dot(l) > T::ZERO && n.dot(v) > T::ZERO) {
+fn invert_lobe<V: Vector3>(mx: &Mixture<V::Scalar>, n: V, v: V, l: V) -> Option<[V::Scalar; 2]> {
+    let zero = <V::Scalar as Real>::ZERO;
+    let (n, v, l) = (soa(n), soa(v), soa(l));
+    if !(n.dot(l) > zero && n.dot(v) > zero) {
         return None;
     }
     invert_specular(mx, n, v, l)
@@ -1120,8 +1182,8 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
         let r = material_lanes::<T, _, _, _, _>(
             self,
             &mx,
-            soa::<T>(n),
-            soa::<T>(v),
+            soa(n),
+            soa(v),
             u[0],
             u[1],
             (LibmPow, LibmPow, LibmPow),
@@ -1130,7 +1192,7 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
             return None;
         }
         Some(BrdfSample {
-            l: vec3(r.l),
+            l: vec3::<T::Vec3>(r.l),
             value: r.value,
             pdf: r.pdf,
             weight: r.weight,
@@ -1161,7 +1223,7 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
         debug_assert_unit(n, "n");
         debug_assert_unit(v, "v");
         debug_assert_unit(l, "l");
-        let c = soa::<T>(n).cosines(soa(l), soa(v));
+        let c = soa(n).cosines(soa(l), soa(v));
         pdf_lanes(&self.mixture(), c, LibmPow, true)
     }
 
@@ -1191,7 +1253,7 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
     #[must_use]
     fn invert(&self, n: T::Vec3, v: T::Vec3, l: T::Vec3, lobe: Lobe) -> Option<[T; 2]> {
         let mx = self.mixture();
-        let (n, v, l) = (soa::<T>(n), soa::<T>(v), soa::<T>(l));
+        let (n, v, l) = (soa(n), soa(v), soa(l));
         if !(n.dot(l) > T::ZERO && n.dot(v) > T::ZERO) {
             return None;
         }
@@ -1222,7 +1284,13 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
     /// implementation (the batch's accurate tier, ≤ 1 ULP, against the
     /// platform's `powf`); the FMA backends differ by fused roundings. The
     /// value and density use `options.tier` (the fast tier's `pow` error is
-    /// then in the density and weight, not in the direction).
+    /// then in the density and weight, not in the direction). Measured in
+    /// the tests: Scalar and SSE2 agree with the scalar path exactly for
+    /// `f32`, the FMA backends to 2 ε in direction and `3(n+2)·ε` relative
+    /// in density and weight.
+    ///
+    /// Preconditions as [`sample`](Self::sample): per-sample normals and
+    /// view directions unit (not checked in batches), `u` in `[0, 1)`.
     ///
     /// # Errors
     /// [`Error::LengthMismatch`] naming `y`, `z`, `pdf`, `weight`, `u1`,
