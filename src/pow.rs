@@ -55,9 +55,13 @@
 //!   handled exactly (pre-scaled);
 //! - NaN gives NaN; `+∞` gives `+∞`.
 //!
-//! Outside the domain (`x > 1` from non-unit inputs) the same formula runs:
-//! accurate while `y < 127`, `+∞` from there on. Negative `x` never reaches
-//! `pow` (the lobe clamps at 0).
+//! Outside the domain (`x > 1` from non-unit inputs) the same formula runs,
+//! with `y = α·log2 x > 0`: the accurate tier stays within 1 ULP up to the
+//! largest finite result and gives `+∞` beyond; the fast tier's error grows
+//! with `y` through the `f32` rounding of `y` (relative ≤ 2e-5 up to
+//! `y = 127`, measured 1.1e-5 at `y ≈ 123`), and its polynomial path
+//! returns `+∞` from `y ≥ 127` (repeated squaring: from the overflow of
+//! the product). Negative `x` never reaches `pow` (the lobe clamps at 0).
 
 use crate::lane::{Lane, WideFn};
 use crate::real::Real;
@@ -114,9 +118,11 @@ impl<T: Real> FastPow<T> {
         let is_f32 = T::EPSILON.to_f64() > 1e-10;
         if is_f32 && (1.0..=128.0).contains(&e) && e == <f64 as Lane>::round_int(e) {
             let n = e as u32;
-            // x^n < 2^-126 ⟺ x < 2^(-126/n), rounded up so that no surviving
-            // base underflows: no intermediate is ever subnormal.
-            let threshold = T::from_f64(<f64 as Real>::exp2(-126.0 / f64::from(n)) * (1.0 + 1e-6));
+            // x^n < 2^-126 ⟺ x < 2^(-126/n). Rounded down, so that no base
+            // with a normal result is flushed; the few just below the exact
+            // edge (whose squares may round into the subnormals) are flushed
+            // after the product instead. No other intermediate is subnormal.
+            let threshold = T::from_f64(<f64 as Real>::exp2(-126.0 / f64::from(n)) * (1.0 - 1e-6));
             Self {
                 integer: n,
                 threshold,
@@ -279,6 +285,11 @@ fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar) -> L {
         }
         square = square * square;
     }
+    let result = L::select(
+        L::splat(<L::Scalar as Real>::MIN_POSITIVE).le(result),
+        result,
+        zero,
+    );
     // NaN and +∞ pass through; other out-of-domain values follow IEEE
     // multiplication.
     L::select(x.lt(L::splat(<L::Scalar as Real>::INFINITY)), result, x)

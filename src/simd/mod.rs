@@ -13,7 +13,12 @@
 //! Results are identical across [`Backend::Scalar`] and [`Backend::Sse2`]
 //! (no FMA), and across [`Backend::Avx2Fma`] and [`Backend::Avx512`] (FMA);
 //! between the two groups they differ by the rounding of fused
-//! multiply-adds, within the documented error bounds.
+//! multiply-adds, within the documented error bounds. One consequence at
+//! the terminator: where `N·L` is 0 up to rounding, a fused dot product
+//! may give a tiny positive value where an unfused one gives 0 (or the
+//! reverse), which opens (or closes) the `N·L > 0` highlight gate; the
+//! highlight there is then whatever `(R·V)^α` is, as for any input a few
+//! ULP above the terminator.
 //!
 //! ```
 //! use shading::simd::Backend;
