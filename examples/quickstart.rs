@@ -13,7 +13,7 @@ fn in_plane(degrees: f32) -> Vec3 {
     Vec3::new(a.sin(), 0.0, a.cos())
 }
 
-fn main() -> Result<(), shading::Error> {
+pub fn main() -> Result<(), shading::Error> {
     let ambient = 0.1; // the scene's ambient intensity I_a
     let lambert = Lambert::new(0.6)?; // k_d
     let phong = Phong::new(0.6, 0.3, 32.0)?; // k_d, k_s, α
