@@ -177,6 +177,24 @@ impl<T: Real> Directions<'_, T> {
     }
 }
 
+impl<'a, T: Real> Directions<'a, T> {
+    /// Samples `range` (the same direction if uniform), for splitting a
+    /// batch. Precondition: `range` lies within a per-sample input's length.
+    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
+    pub(crate) fn sub_range(&self, range: core::ops::Range<usize>) -> Self {
+        match *self {
+            Directions::Uniform(v) => Directions::Uniform(v),
+            Directions::Soa(s) => Directions::Soa(SoaSlices {
+                x: &s.x[range.clone()],
+                y: &s.y[range.clone()],
+                z: &s.z[range],
+            }),
+            Directions::Aos(a) => Directions::Aos(&a[range]),
+            Directions::AosAligned(a) => Directions::AosAligned(&a[range]),
+        }
+    }
+}
+
 fn check_len(name: &'static str, len: usize, expected: usize) -> Result<(), Error> {
     if len == expected {
         Ok(())
@@ -231,6 +249,26 @@ impl<'a, T: Real> BatchLights<'a, T> {
             diffuse: crate::error::non_negative("diffuse", diffuse)?,
             specular: crate::error::non_negative("specular", specular)?,
         }))
+    }
+}
+
+impl<'a, T: Real> BatchLights<'a, T> {
+    /// The lights of samples `range`, for splitting a batch. Precondition:
+    /// `range` lies within the per-sample directions' length, if any.
+    #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
+    pub(crate) fn sub_range(&self, range: core::ops::Range<usize>) -> Self {
+        match self.0 {
+            LightsRepr::Uniform(lights) => Self(LightsRepr::Uniform(lights)),
+            LightsRepr::PerSample {
+                directions,
+                diffuse,
+                specular,
+            } => Self(LightsRepr::PerSample {
+                directions: directions.sub_range(range),
+                diffuse,
+                specular,
+            }),
+        }
     }
 }
 

@@ -19,13 +19,10 @@
 //! Errors are the serial call's, checked for the whole batch before any
 //! chunk runs: on an error nothing is written.
 //!
-//! The lights are a [`ParLights`] rather than a
-//! [`BatchLights`]: per-sample light directions must be cut with the
-//! chunks, and a `BatchLights` is opaque.
-//!
 //! ```
 //! use shading::batch::{BatchOptions, Directions, SoaSlices};
-//! use shading::parallel::{ParLights, ParallelShading};
+//! use shading::batch::BatchLights;
+//! use shading::parallel::ParallelShading;
 //! use shading::{Light, Phong, ShadingModel, Vec3};
 //!
 //! let phong: Phong = Phong::new(0.6, 0.3, 32.0)?;
@@ -36,25 +33,20 @@
 //! let view = Directions::Uniform(Vec3::Z);
 //! let light = [Light::new(Vec3::Z)];
 //! let mut out = vec![0.0f32; count];
-//! phong.par_intensity_batch(0.1, &normals, &view, &ParLights::uniform(&light), &mut out, BatchOptions::default())?;
+//! phong.par_intensity_batch(0.1, &normals, &view, &BatchLights::uniform(&light), &mut out, BatchOptions::default())?;
 //!
 //! // The same bits as the serial call.
 //! let mut serial = vec![0.0f32; count];
-//! phong.intensity_batch(0.1, &normals, &view, &ParLights::uniform(&light).to_batch(), &mut serial, BatchOptions::default())?;
+//! phong.intensity_batch(0.1, &normals, &view, &BatchLights::uniform(&light), &mut serial, BatchOptions::default())?;
 //! assert!(out.iter().zip(&serial).all(|(a, b)| a.to_bits() == b.to_bits()));
 //! # Ok::<(), shading::Error>(())
 //! ```
 
-use core::ops::Range;
-
 use rayon::prelude::*;
 
-use crate::batch::{
-    BatchLights, BatchOptions, CosineFactor, Directions, ShadeJob, ShadeOutput, SoaSlices,
-};
+use crate::batch::{BatchLights, BatchOptions, CosineFactor, Directions, ShadeJob, ShadeOutput};
 use crate::brdf::Brdf;
-use crate::error::{non_negative, Error};
-use crate::light::Light;
+use crate::error::Error;
 use crate::model::ShadingModel;
 use crate::real::Real;
 
@@ -75,107 +67,6 @@ fn chunk_len(len: usize) -> usize {
 /// `true` if a batch of `len` samples is worth splitting.
 fn worth_splitting(len: usize) -> bool {
     len > 2 * CHUNK && rayon::current_num_threads() > 1
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Repr<'a, T: Real> {
-    Uniform(&'a [Light<T>]),
-    PerSample {
-        directions: Directions<'a, T>,
-        diffuse: T,
-        specular: T,
-    },
-}
-
-/// The lights of a parallel batch: as [`BatchLights`], directional lights
-/// (one direction each for the whole batch) or one light whose direction
-/// varies per sample.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ParLights<'a, T: Real = f32>(Repr<'a, T>);
-
-impl<'a, T: Real> ParLights<'a, T> {
-    /// Every light in `lights`, summed in slice order (as
-    /// [`BatchLights::uniform`]).
-    #[inline]
-    #[must_use]
-    pub fn uniform(lights: &'a [Light<T>]) -> Self {
-        Self(Repr::Uniform(lights))
-    }
-
-    /// One light with per-sample `directions` and powers `diffuse` (`i_d`)
-    /// and `specular` (`i_s`), as [`BatchLights::per_sample`].
-    ///
-    /// # Errors
-    /// [`Error::InvalidParameter`] naming `diffuse` or `specular` if it is
-    /// NaN, infinite or negative.
-    #[inline]
-    pub fn per_sample(
-        directions: Directions<'a, T>,
-        diffuse: T,
-        specular: T,
-    ) -> Result<Self, Error> {
-        Ok(Self(Repr::PerSample {
-            directions,
-            diffuse: non_negative("diffuse", diffuse)?,
-            specular: non_negative("specular", specular)?,
-        }))
-    }
-
-    /// The same lights for the serial batch calls.
-    #[inline]
-    #[must_use]
-    pub fn to_batch(&self) -> BatchLights<'a, T> {
-        self.batch_range(None)
-    }
-
-    /// The lights of samples `range` (all of them for `None`).
-    fn batch_range(&self, range: Option<Range<usize>>) -> BatchLights<'a, T> {
-        match self.0 {
-            Repr::Uniform(lights) => BatchLights::uniform(lights),
-            Repr::PerSample {
-                directions,
-                diffuse,
-                specular,
-            } => {
-                let directions = match range {
-                    Some(range) => slice(&directions, range),
-                    None => directions,
-                };
-                // The powers were validated when `self` was made.
-                match BatchLights::per_sample(directions, diffuse, specular) {
-                    Ok(lights) => lights,
-                    Err(_) => BatchLights::uniform(&[]),
-                }
-            }
-        }
-    }
-}
-
-impl<'a, T: Real> From<&'a [Light<T>]> for ParLights<'a, T> {
-    #[inline]
-    fn from(lights: &'a [Light<T>]) -> Self {
-        Self::uniform(lights)
-    }
-}
-
-/// Samples `range` of `directions` (the same direction if uniform).
-/// Precondition: `range` lies within a per-sample input's length (checked
-/// for the whole batch before any chunk is cut).
-fn slice<'a, T: Real>(directions: &Directions<'a, T>, range: Range<usize>) -> Directions<'a, T> {
-    match *directions {
-        Directions::Uniform(v) => Directions::Uniform(v),
-        Directions::Soa(s) => {
-            let (x, y, z) = s.components();
-            let (x, y, z) = (&x[range.clone()], &y[range.clone()], &z[range]);
-            // Slices of one length out of slices of one length: never an error.
-            match SoaSlices::new(x, y, z) {
-                Ok(s) => Directions::Soa(s),
-                Err(_) => Directions::Aos(&[]),
-            }
-        }
-        Directions::Aos(a) => Directions::Aos(&a[range]),
-        Directions::AosAligned(a) => Directions::AosAligned(&a[range]),
-    }
 }
 
 /// `Error::LengthMismatch` unless `directions` is uniform or has `expected` samples.
@@ -216,14 +107,14 @@ pub trait ParallelShading<T: Real>: ShadingModel<T> + Sync {
         ambient: T,
         normals: &Directions<'_, T>,
         view: &Directions<'_, T>,
-        lights: &ParLights<'_, T>,
+        lights: &BatchLights<'_, T>,
         out: &mut [T],
         options: BatchOptions,
     ) -> Result<(), Error> {
         let options = pinned(options)?;
         let len = out.len();
         if !worth_splitting(len) {
-            return self.intensity_batch(ambient, normals, view, &lights.to_batch(), out, options);
+            return self.intensity_batch(ambient, normals, view, lights, out, options);
         }
         validate(self, normals, view, lights, ShadeOutput::Total(&mut *out))?;
         let chunk = chunk_len(len);
@@ -233,9 +124,9 @@ pub trait ParallelShading<T: Real>: ShadingModel<T> + Sync {
                 let range = i * chunk..i * chunk + out.len();
                 self.intensity_batch(
                     ambient,
-                    &slice(normals, range.clone()),
-                    &slice(view, range.clone()),
-                    &lights.batch_range(Some(range)),
+                    &normals.sub_range(range.clone()),
+                    &view.sub_range(range.clone()),
+                    &lights.sub_range(range),
                     out,
                     options,
                 )
@@ -252,7 +143,7 @@ pub trait ParallelShading<T: Real>: ShadingModel<T> + Sync {
         &self,
         normals: &Directions<'_, T>,
         view: &Directions<'_, T>,
-        lights: &ParLights<'_, T>,
+        lights: &BatchLights<'_, T>,
         diffuse: &mut [T],
         specular: &mut [T],
         options: BatchOptions,
@@ -260,14 +151,7 @@ pub trait ParallelShading<T: Real>: ShadingModel<T> + Sync {
         let options = pinned(options)?;
         let len = diffuse.len();
         if !worth_splitting(len) {
-            return self.terms_batch(
-                normals,
-                view,
-                &lights.to_batch(),
-                diffuse,
-                specular,
-                options,
-            );
+            return self.terms_batch(normals, view, lights, diffuse, specular, options);
         }
         validate(
             self,
@@ -287,9 +171,9 @@ pub trait ParallelShading<T: Real>: ShadingModel<T> + Sync {
             .try_for_each(|(i, (diffuse, specular))| {
                 let range = i * chunk..i * chunk + diffuse.len();
                 self.terms_batch(
-                    &slice(normals, range.clone()),
-                    &slice(view, range.clone()),
-                    &lights.batch_range(Some(range)),
+                    &normals.sub_range(range.clone()),
+                    &view.sub_range(range.clone()),
+                    &lights.sub_range(range),
                     diffuse,
                     specular,
                     options,
@@ -305,16 +189,15 @@ fn validate<M: ShadingModel<T>, T: Real>(
     model: &M,
     normals: &Directions<'_, T>,
     view: &Directions<'_, T>,
-    lights: &ParLights<'_, T>,
+    lights: &BatchLights<'_, T>,
     out: ShadeOutput<'_, T>,
 ) -> Result<(), Error> {
-    let lights = lights.to_batch();
     ShadeJob {
         model,
         ambient: T::ZERO,
         normals,
         view,
-        lights: &lights,
+        lights,
         out,
         tier: crate::PowTier::Accurate,
     }
@@ -352,9 +235,9 @@ pub trait ParallelBrdf<T: Real>: Brdf<T> + Sync {
             .try_for_each(|(i, out)| {
                 let range = i * chunk..i * chunk + out.len();
                 self.eval_batch(
-                    &slice(normals, range.clone()),
-                    &slice(lights, range.clone()),
-                    &slice(view, range),
+                    &normals.sub_range(range.clone()),
+                    &lights.sub_range(range.clone()),
+                    &view.sub_range(range),
                     cosine,
                     out,
                     options,

@@ -8,8 +8,8 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use shading::batch::{BatchOptions, CosineFactor, Directions, SoaSlices};
-use shading::parallel::{ParLights, ParallelBrdf, ParallelShading, CHUNK};
+use shading::batch::{BatchLights, BatchOptions, CosineFactor, Directions, SoaSlices};
+use shading::parallel::{ParallelBrdf, ParallelShading, CHUNK};
 use shading::simd::Backend;
 use shading::{
     BlinnPhong, BlinnPhongBrdf, BlinnPhongNormalization, Brdf, DVec3, Error, Lambert, LambertBrdf,
@@ -112,12 +112,12 @@ fn check_model<T: Real, M: ShadingModel<T> + Sync>(model: M, count: usize) {
     let uniform_view = Directions::Uniform(directions::<T::Vec3>(1, 5)[0]);
     let ambient = T::from_f64(0.1);
     let half = T::from_f64(0.5);
-    let mut light_kinds: Vec<ParLights<'_, T>> = vec![
-        ParLights::uniform(&lights[..1]),
-        ParLights::uniform(&lights),
+    let mut light_kinds: Vec<BatchLights<'_, T>> = vec![
+        BatchLights::uniform(&lights[..1]),
+        BatchLights::uniform(&lights),
     ];
     for layout in light_dirs.layouts() {
-        light_kinds.push(ParLights::per_sample(layout, half, T::ONE).unwrap());
+        light_kinds.push(BatchLights::per_sample(layout, half, T::ONE).unwrap());
     }
     let pool = pool();
     for backend in backends() {
@@ -140,7 +140,7 @@ fn check_model<T: Real, M: ShadingModel<T> + Sync>(model: M, count: usize) {
                         let mut serial = vec![T::ZERO; count];
                         let mut parallel = vec![T::ZERO; count];
                         model
-                            .intensity_batch(ambient, &n, &v, &l.to_batch(), &mut serial, options)
+                            .intensity_batch(ambient, &n, &v, l, &mut serial, options)
                             .unwrap();
                         pool.install(|| {
                             model.par_intensity_batch(ambient, &n, &v, l, &mut parallel, options)
@@ -151,7 +151,7 @@ fn check_model<T: Real, M: ShadingModel<T> + Sync>(model: M, count: usize) {
                         let (mut sd, mut ss) = (vec![T::ZERO; count], vec![T::ZERO; count]);
                         let (mut pd, mut ps) = (vec![T::ZERO; count], vec![T::ZERO; count]);
                         model
-                            .terms_batch(&n, &v, &l.to_batch(), &mut sd, &mut ss, options)
+                            .terms_batch(&n, &v, l, &mut sd, &mut ss, options)
                             .unwrap();
                         pool.install(|| {
                             model.par_terms_batch(&n, &v, l, &mut pd, &mut ps, options)
@@ -200,18 +200,11 @@ fn a_large_batch_in_the_global_pool_matches() {
     let [n, ..] = normals.layouts();
     let view = Directions::Uniform(Vec3::Z);
     let light = [Light::new(Vec3::new(0.0, 0.6, 0.8))];
-    let lights = ParLights::uniform(&light);
+    let lights = BatchLights::uniform(&light);
     let (mut serial, mut parallel) = (vec![0.0f32; count + 1], vec![0.0f32; count + 1]);
     let options = BatchOptions::default();
     phong
-        .intensity_batch(
-            0.1,
-            &n,
-            &view,
-            &lights.to_batch(),
-            &mut serial[1..],
-            options,
-        )
+        .intensity_batch(0.1, &n, &view, &lights, &mut serial[1..], options)
         .unwrap();
     phong
         .par_intensity_batch(0.1, &n, &view, &lights, &mut parallel[1..], options)
@@ -268,23 +261,27 @@ fn length_errors_are_the_serial_ones_and_write_nothing() {
     let good: Vec<Vec3> = directions(count, 1);
     let short: Vec<Vec3> = directions(count - 1, 2);
     let light = [Light::new(Vec3::Z)];
-    let uniform = ParLights::uniform(&light);
+    let uniform = BatchLights::uniform(&light);
     let options = BatchOptions::default();
     let z = Directions::Uniform(Vec3::Z);
-    let cases: [(Directions<'_, f32>, Directions<'_, f32>, ParLights<'_, f32>); 3] = [
+    let cases: [(
+        Directions<'_, f32>,
+        Directions<'_, f32>,
+        BatchLights<'_, f32>,
+    ); 3] = [
         (Directions::Aos(&short), z, uniform),
         (Directions::Aos(&good), Directions::Aos(&short), uniform),
         (
             Directions::Aos(&good),
             z,
-            ParLights::per_sample(Directions::Aos(&short), 1.0, 1.0).unwrap(),
+            BatchLights::per_sample(Directions::Aos(&short), 1.0, 1.0).unwrap(),
         ),
     ];
     let pool = pool();
     for (n, v, l) in cases {
         let mut out = vec![-1.0f32; count];
         let mut expected = vec![-1.0f32; count];
-        let serial = phong.intensity_batch(0.0, &n, &v, &l.to_batch(), &mut expected, options);
+        let serial = phong.intensity_batch(0.0, &n, &v, &l, &mut expected, options);
         let parallel =
             pool.install(|| phong.par_intensity_batch(0.0, &n, &v, &l, &mut out, options));
         assert!(matches!(parallel, Err(Error::LengthMismatch { .. })));
@@ -348,7 +345,14 @@ fn an_unavailable_backend_is_an_error() {
     };
     let z = Directions::Uniform(Vec3::Z);
     let err = phong
-        .par_intensity_batch(0.0, &z, &z, &ParLights::uniform(&light), &mut out, options)
+        .par_intensity_batch(
+            0.0,
+            &z,
+            &z,
+            &BatchLights::uniform(&light),
+            &mut out,
+            options,
+        )
         .unwrap_err();
     assert!(matches!(err, Error::BackendUnavailable { .. }));
     assert!(out.iter().all(|&x| x == -1.0));
@@ -357,12 +361,12 @@ fn an_unavailable_backend_is_an_error() {
 #[test]
 fn per_sample_light_powers_are_validated() {
     let d = [Vec3A::Z];
-    let err = ParLights::<f32>::per_sample(Directions::AosAligned(&d), -1.0, 1.0).unwrap_err();
+    let err = BatchLights::<f32>::per_sample(Directions::AosAligned(&d), -1.0, 1.0).unwrap_err();
     assert_eq!(
         err.to_string(),
         "invalid parameter `diffuse` = -1: must be finite and ≥ 0"
     );
-    assert!(ParLights::<f32>::per_sample(Directions::AosAligned(&d), 1.0, f32::NAN).is_err());
+    assert!(BatchLights::<f32>::per_sample(Directions::AosAligned(&d), 1.0, f32::NAN).is_err());
 }
 
 /// The threads a [`Spy`] BRDF was evaluated on, one bit per rayon thread index.
