@@ -270,5 +270,62 @@ fn phong(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, lambert, phong);
+/// Serial against rayon-parallel batches at 16 Mi samples (`--features
+/// rayon`), same inputs, same backend: the scaling on this machine's cores.
+#[cfg(feature = "rayon")]
+fn parallel(c: &mut Criterion) {
+    use shading::parallel::ParallelShading;
+    let size = 1 << 24;
+    let phong = Phong::new(0.6f32, 0.3, ALPHA).unwrap();
+    let lambert = Lambert::new(0.8f32).unwrap();
+    let lights = [Light::new(Vec3::new(0.3, 0.2, 0.9).normalize())];
+    let (soa_n, soa_v) = (
+        Soa::new(&directions(size, 1)),
+        Soa::new(&directions(size, 2)),
+    );
+    let (n, v) = (soa_n.directions(), soa_v.directions());
+    let l = BatchLights::uniform(&lights);
+    let mut out = vec![0.0f32; size];
+    let mut group = c.benchmark_group(format!(
+        "parallel_16Mi_{}_threads",
+        rayon::current_num_threads()
+    ));
+    group.throughput(Throughput::Elements(size as u64));
+    group.sample_size(10);
+    let fast = BatchOptions::tier(PowTier::Fast);
+    group.bench_function("lambert_serial", |b| {
+        b.iter(|| {
+            lambert
+                .intensity_batch(0.1, &n, &v, &l, &mut out, fast)
+                .unwrap()
+        })
+    });
+    group.bench_function("lambert_parallel", |b| {
+        b.iter(|| {
+            lambert
+                .par_intensity_batch(0.1, &n, &v, &l, &mut out, fast)
+                .unwrap()
+        })
+    });
+    group.bench_function("phong_fast_serial", |b| {
+        b.iter(|| {
+            phong
+                .intensity_batch(0.1, &n, &v, &l, &mut out, fast)
+                .unwrap()
+        })
+    });
+    group.bench_function("phong_fast_parallel", |b| {
+        b.iter(|| {
+            phong
+                .par_intensity_batch(0.1, &n, &v, &l, &mut out, fast)
+                .unwrap()
+        })
+    });
+    group.finish();
+}
+
+#[cfg(not(feature = "rayon"))]
+fn parallel(_c: &mut Criterion) {}
+
+criterion_group!(benches, lambert, phong, parallel);
 criterion_main!(benches);
