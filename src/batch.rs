@@ -871,6 +871,23 @@ fn shade_into<L, M, P, const TERMS: bool>(
         };
         // Six monomorphizations of the inner loop: view uniform or per
         // sample, times one uniform light, one per-sample light, or several.
+        // One inner loop per light kind; everything else is the same.
+        macro_rules! inner {
+            ($view:expr, $lights:expr) => {
+                L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
+                    model,
+                    pow,
+                    ambient,
+                    chunks,
+                    normals: n,
+                    view: $view,
+                    lights: $lights,
+                    first: &mut *sink.first,
+                    second: &mut *sink.second,
+                    stream: stream && !partial,
+                })
+            };
+        }
         macro_rules! run {
             ($view:expr) => {{
                 let view = $view;
@@ -882,33 +899,11 @@ fn shade_into<L, M, P, const TERMS: bool>(
                             diffuse: light.diffuse(),
                             specular: light.specular(),
                         };
-                        L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
-                            model,
-                            pow,
-                            ambient,
-                            chunks,
-                            normals: n,
-                            view,
-                            lights: single,
-                            first: &mut *sink.first,
-                            second: &mut *sink.second,
-                            stream: stream && !partial,
-                        })
+                        inner!(view, single)
                     }
                     LightsRepr::Uniform(many) => {
                         let many = ChunkLights::<_, Broadcast<L>>::Many(many);
-                        L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
-                            model,
-                            pow,
-                            ambient,
-                            chunks,
-                            normals: n,
-                            view,
-                            lights: many,
-                            first: &mut *sink.first,
-                            second: &mut *sink.second,
-                            stream: stream && !partial,
-                        })
+                        inner!(view, many)
                     }
                     LightsRepr::PerSample {
                         directions,
@@ -921,18 +916,7 @@ fn shade_into<L, M, P, const TERMS: bool>(
                             diffuse,
                             specular,
                         };
-                        L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
-                            model,
-                            pow,
-                            ambient,
-                            chunks,
-                            normals: n,
-                            view,
-                            lights: single,
-                            first: &mut *sink.first,
-                            second: &mut *sink.second,
-                            stream: stream && !partial,
-                        })
+                        inner!(view, single)
                     }
                 }
             }};
