@@ -609,14 +609,8 @@ impl<T: Real> BlockBuffer<T> {
     }
 }
 
-/// Where a chunk's results go: `TERMS` stores diffuse and specular into
-/// `first` and `second`; otherwise the total into `first`.
-struct Sink<'o, T, const TERMS: bool> {
-    first: &'o mut [T],
-    second: &'o mut [T],
-}
-
-/// Stores chunk `k`'s results (see [`Sink`]).
+/// Stores chunk `k`'s results: with `TERMS` diffuse and specular into
+/// `first` and `second`, otherwise the total into `first`.
 #[inline(always)]
 fn put<L: Lane, const TERMS: bool>(
     first: &mut [L::Scalar],
@@ -851,23 +845,19 @@ fn shade_into<L, M, P, const TERMS: bool>(
                 [<L::Scalar as Real>::ZERO; BLOCK],
                 [<L::Scalar as Real>::ZERO; BLOCK],
             ));
-            Sink::<_, TERMS> {
-                first: &mut tail_first[..padded],
-                second: if TERMS {
-                    &mut tail_second[..padded]
-                } else {
-                    &mut []
-                },
-            }
+            let second: &mut [L::Scalar] = if TERMS {
+                &mut tail_second[..padded]
+            } else {
+                &mut []
+            };
+            (&mut tail_first[..padded], second)
         } else {
-            Sink::<_, TERMS> {
-                first: &mut first[start..start + block],
-                second: if TERMS {
-                    &mut second[start..start + block]
-                } else {
-                    &mut []
-                },
-            }
+            let second: &mut [L::Scalar] = if TERMS {
+                &mut second[start..start + block]
+            } else {
+                &mut []
+            };
+            (&mut first[start..start + block], second)
         };
         // Six monomorphizations of the inner loop: view uniform or per
         // sample, times one uniform light, one per-sample light, or several.
@@ -882,8 +872,8 @@ fn shade_into<L, M, P, const TERMS: bool>(
                     normals: n,
                     view: $view,
                     lights: $lights,
-                    first: &mut *sink.first,
-                    second: &mut *sink.second,
+                    first: &mut *sink.0,
+                    second: &mut *sink.1,
                     stream: stream && !partial,
                 })
             };
