@@ -423,34 +423,45 @@ pub(crate) fn run_brdf<B: Brdf<T>, T: Real>(
 // ---------------------------------------------------------------------------
 // The driver.
 //
-// A batch is cut into blocks of at most `BLOCK` samples. In each block every
-// per-sample input is three component slices: borrowed directly from
-// `Directions::Soa`, or transposed from the array layouts into a stack
-// buffer. The block's last partial chunk is padded with `+z` (a unit vector,
-// so padding never takes a slow path) and its results go through a stack
-// buffer, so that only the batch's own samples are ever written. The inner
-// loop is monomorphized on whether the view and light directions are uniform
-// or per sample and on the output kind, so it has no per-chunk branches.
+// When every per-sample input is in structure-of-arrays layout (and the
+// batch is not streamed), all whole chunks run in one call of the inner
+// loop, straight on the caller's slices. Otherwise the batch is cut into
+// blocks of at most `BLOCK` samples, whose inputs are transposed from the
+// array layouts into stack buffers. The last samples (fewer than a chunk)
+// are padded with `+z` (a unit vector, so padding never takes a slow path)
+// and their results go through a stack buffer, so that only the batch's own
+// samples are ever written. The inner loop is monomorphized on whether the
+// view and light directions are uniform or per sample and on the output
+// kind, so it has no per-chunk branches.
 
 /// Output bytes beyond which a batch streams (non-temporal stores and
 /// prefetching): past the L2 caches of the machines this was tuned on.
 const STREAM_BYTES: usize = 4 << 20;
 
-/// Samples per block: the stack buffers (3 inputs × 3 components + 2
-/// outputs, × 256 × 8 bytes for `f64`) stay inside L1.
+/// Samples per block: the transposition buffers (3 inputs × 3 components,
+/// × 256 × 8 bytes for `f64`) stay inside L1. A multiple of every lane
+/// type's width.
 const BLOCK: usize = 256;
 
-/// The length of the next block when `remaining` samples are left: with
-/// every input borrowable, all full chunks at once, then the padded rest;
-/// otherwise at most `BLOCK` (the transposition buffers' size).
+/// The most lanes of any lane type the driver runs (`Pair<Pair<_>>` of 16
+/// `f32`): the size of the buffers of a partial chunk.
+const TAIL: usize = 64;
+
+/// The length of the next block when `remaining` samples are left: whole
+/// chunks (all of them where every input is borrowable, else at most
+/// `BLOCK`, the transposition buffers' size), then the partial rest.
 #[inline(always)]
 fn block_len<L: Lane>(borrowable: bool, remaining: usize) -> usize {
-    if !borrowable {
-        BLOCK.min(remaining)
-    } else if remaining >= L::LANES {
-        remaining - remaining % L::LANES
-    } else {
+    const { assert!(L::LANES <= TAIL && BLOCK.is_multiple_of(L::LANES)) };
+    let limit = if borrowable {
         remaining
+    } else {
+        BLOCK.min(remaining)
+    };
+    if limit >= L::LANES {
+        limit - limit % L::LANES
+    } else {
+        limit
     }
 }
 
@@ -465,14 +476,18 @@ trait ChunkSource<L: Lane>: Copy {
     fn prefetch(&self, k: usize);
 }
 
-/// The same direction for every sample.
+/// The same direction for every sample. It holds the scalar components and
+/// splats them per chunk (a loop invariant the compiler hoists): holding
+/// splatted lanes would make the inner loop's argument struct a few KiB of
+/// vector stores and reloads per call.
 #[derive(Clone, Copy)]
-struct Broadcast<L>(SoaVec3<L>);
+struct Broadcast<T>([T; 3]);
 
-impl<L: Lane> ChunkSource<L> for Broadcast<L> {
+impl<L: Lane> ChunkSource<L> for Broadcast<L::Scalar> {
     #[inline(always)]
     fn chunk(&self, _k: usize) -> SoaVec3<L> {
-        self.0
+        let [x, y, z] = self.0;
+        SoaVec3::new(L::splat(x), L::splat(y), L::splat(z))
     }
     #[inline(always)]
     fn cut(self, _len: usize) -> Self {
@@ -517,47 +532,72 @@ impl<L: Lane> ChunkSource<L> for Components<'_, L::Scalar> {
     }
 }
 
-/// A stack buffer for one input's block in structure-of-arrays form.
-struct BlockBuffer<T> {
-    x: [T; BLOCK],
-    y: [T; BLOCK],
-    z: [T; BLOCK],
+/// A stack buffer of `N` samples of one input in structure-of-arrays form.
+struct BlockBuffer<T, const N: usize> {
+    x: [T; N],
+    y: [T; N],
+    z: [T; N],
 }
 
-/// The components of samples `start..start + len` of `directions`, padded
-/// with `+z` up to `padded` (`len ≤ padded ≤ BLOCK`): borrowed where the
-/// layout allows, else transposed into `buffer`, which is only created (and
-/// its 3 KiB–6 KiB initialized) then.
-#[inline(always)]
-fn components<'b, T: Real>(
-    buffer: &'b mut Option<BlockBuffer<T>>,
-    directions: &Directions<'b, T>,
-    start: usize,
-    len: usize,
-    padded: usize,
-) -> Components<'b, T> {
-    if let Directions::Soa(s) = directions {
-        if padded == len {
-            let end = start + len;
-            return Components {
-                x: &s.x[start..end],
-                y: &s.y[start..end],
-                z: &s.z[start..end],
-            };
-        }
-    }
-    buffer
-        .get_or_insert_with(BlockBuffer::new)
-        .fill(directions, start, len, padded)
+/// One input's stack buffers, each created (and initialized) only when a
+/// block needs it: one of `BLOCK` samples for transposed blocks, one of
+/// `TAIL` for a partial chunk (so that a short tail does not pay for
+/// initializing 3 KiB–6 KiB).
+struct Buffers<T> {
+    block: Option<BlockBuffer<T, BLOCK>>,
+    tail: Option<BlockBuffer<T, TAIL>>,
 }
 
-impl<T: Real> BlockBuffer<T> {
+impl<T: Real> Buffers<T> {
     #[inline(always)]
     fn new() -> Self {
         Self {
-            x: [T::ZERO; BLOCK],
-            y: [T::ZERO; BLOCK],
-            z: [T::ONE; BLOCK],
+            block: None,
+            tail: None,
+        }
+    }
+
+    /// The components of samples `start..start + len` of `directions`,
+    /// padded with `+z` up to `padded` (`len ≤ padded ≤ BLOCK`, and
+    /// `padded ≤ TAIL` where `padded > len`): borrowed where the layout
+    /// allows, else copied or transposed into a buffer.
+    #[inline(always)]
+    fn components<'b>(
+        &'b mut self,
+        directions: &Directions<'b, T>,
+        start: usize,
+        len: usize,
+        padded: usize,
+    ) -> Components<'b, T> {
+        if let Directions::Soa(s) = directions {
+            if padded == len {
+                let end = start + len;
+                return Components {
+                    x: &s.x[start..end],
+                    y: &s.y[start..end],
+                    z: &s.z[start..end],
+                };
+            }
+        }
+        if padded <= TAIL {
+            self.tail
+                .get_or_insert_with(BlockBuffer::new)
+                .fill(directions, start, len, padded)
+        } else {
+            self.block
+                .get_or_insert_with(BlockBuffer::new)
+                .fill(directions, start, len, padded)
+        }
+    }
+}
+
+impl<T: Real, const N: usize> BlockBuffer<T, N> {
+    #[inline(always)]
+    fn new() -> Self {
+        Self {
+            x: [T::ZERO; N],
+            y: [T::ZERO; N],
+            z: [T::ONE; N],
         }
     }
 
@@ -645,7 +685,7 @@ enum ChunkLights<'l, T: Real, S> {
 struct ShadeChunks<'a, 'o, L: Lane, M, P, V, S, const TERMS: bool> {
     model: &'a M,
     pow: P,
-    ambient: L,
+    ambient: L::Scalar,
     chunks: usize,
     normals: Components<'a, L::Scalar>,
     view: V,
@@ -686,7 +726,7 @@ where
 fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
     model: &M,
     pow: P,
-    ambient: L,
+    ambient: L::Scalar,
     chunks: usize,
     normals: Components<'_, L::Scalar>,
     view: V,
@@ -705,6 +745,7 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
     // per input stream with 16 `f32` lanes) and stores non-temporally; a
     // runtime flag, which the compiler unswitches out of the loop.
     const AHEAD: usize = 16;
+    let ambient = L::splat(ambient);
     let len = chunks * L::LANES;
     let (normals, view) = (ChunkSource::<L>::cut(normals, len), view.cut(len));
     let first = &mut first[..len];
@@ -808,7 +849,147 @@ fn shade_into<L, M, P, const TERMS: bool>(
     M: ShadingModel<L::Scalar>,
     P: PowFn<L::Scalar>,
 {
-    let ambient = L::splat(model.ambient_coefficient() * ambient);
+    let ambient = model.ambient_coefficient() * ambient;
+    let len = first.len();
+    let outputs = if TERMS { 2 } else { 1 };
+    let stream = core::mem::size_of_val(first) * outputs > STREAM_BYTES;
+    let body = len - len % L::LANES;
+    let done = !stream
+        && body > 0
+        && shade_in_place::<L, M, P, TERMS>(
+            model, ambient, pow, normals, view, lights, first, second, body,
+        );
+    let start = if done { body } else { 0 };
+    if start < len {
+        shade_blocks::<L, M, P, TERMS>(
+            model, ambient, pow, normals, view, lights, first, second, start, stream,
+        );
+    }
+}
+
+/// Samples `0..end` (whole chunks) read and written in place, with no
+/// blocks or buffers: the common case, every per-sample input in
+/// structure-of-arrays layout. Returns `false`, having done nothing, for
+/// other layouts. Per call this is a few dozen instructions around the
+/// inner loop, which is what small batches (1 Ki samples) pay.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn shade_in_place<L, M, P, const TERMS: bool>(
+    model: &M,
+    ambient: L::Scalar,
+    pow: P,
+    normals: &Directions<'_, L::Scalar>,
+    view: &Directions<'_, L::Scalar>,
+    lights: &BatchLights<'_, L::Scalar>,
+    first: &mut [L::Scalar],
+    second: &mut [L::Scalar],
+    end: usize,
+) -> bool
+where
+    L: Lane,
+    M: ShadingModel<L::Scalar>,
+    P: PowFn<L::Scalar>,
+{
+    let Some(normals) = in_place(normals, end) else {
+        return false;
+    };
+    let chunks = end / L::LANES;
+    macro_rules! inner {
+        ($view:expr, $lights:expr) => {
+            InnerLoop::run(ShadeChunks::<L, M, P, _, _, TERMS> {
+                model,
+                pow,
+                ambient,
+                chunks,
+                normals,
+                view: $view,
+                lights: $lights,
+                first: &mut first[..end],
+                second: if TERMS { &mut second[..end] } else { &mut [] },
+                stream: false,
+            })
+        };
+    }
+    macro_rules! with_lights {
+        ($view:expr) => {
+            match lights.0 {
+                LightsRepr::Uniform([light]) => {
+                    let single = ChunkLights::Single {
+                        directions: Broadcast(light.direction().to_array()),
+                        diffuse: light.diffuse(),
+                        specular: light.specular(),
+                    };
+                    inner!($view, single)
+                }
+                LightsRepr::Uniform(many) => {
+                    inner!($view, ChunkLights::<_, Broadcast<L::Scalar>>::Many(many))
+                }
+                LightsRepr::PerSample {
+                    directions,
+                    diffuse,
+                    specular,
+                } => {
+                    let Some(directions) = in_place(&directions, end) else {
+                        return false;
+                    };
+                    let single = ChunkLights::Single {
+                        directions,
+                        diffuse,
+                        specular,
+                    };
+                    inner!($view, single)
+                }
+            }
+        };
+    }
+    match view {
+        Directions::Uniform(v) => with_lights!(Broadcast(v.to_array())),
+        per_sample => {
+            let Some(view) = in_place(per_sample, end) else {
+                return false;
+            };
+            with_lights!(view)
+        }
+    }
+    true
+}
+
+/// Samples `0..end` of `directions` as component slices, if its layout
+/// is structure of arrays.
+#[inline(always)]
+fn in_place<'b, T: Real>(directions: &Directions<'b, T>, end: usize) -> Option<Components<'b, T>> {
+    match directions {
+        Directions::Soa(s) => Some(Components {
+            x: &s.x[..end],
+            y: &s.y[..end],
+            z: &s.z[..end],
+        }),
+        _ => None,
+    }
+}
+
+/// Samples `start..` in blocks: the layouts that need transposing, the
+/// padded last chunk, and streaming batches (with their aligned head).
+/// Out of line, so that its buffers and bookkeeping stay out of the
+/// in-place path's frame.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn shade_blocks<L, M, P, const TERMS: bool>(
+    model: &M,
+    ambient: L::Scalar,
+    pow: P,
+    normals: &Directions<'_, L::Scalar>,
+    view: &Directions<'_, L::Scalar>,
+    lights: &BatchLights<'_, L::Scalar>,
+    first: &mut [L::Scalar],
+    second: &mut [L::Scalar],
+    mut start: usize,
+    stream: bool,
+) where
+    L: Lane,
+    M: ShadingModel<L::Scalar>,
+    P: PowFn<L::Scalar>,
+{
     let len = first.len();
     let borrowable = normals.borrowable(false)
         && view.borrowable(true)
@@ -817,9 +998,7 @@ fn shade_into<L, M, P, const TERMS: bool>(
             LightsRepr::PerSample { directions, .. } => directions.borrowable(false),
         };
     let mut tail = None;
-    let (mut n_buf, mut v_buf, mut l_buf) = (None, None, None);
-    let outputs = if TERMS { 2 } else { 1 };
-    let stream = core::mem::size_of_val(first) * outputs > STREAM_BYTES;
+    let (mut n_buf, mut v_buf, mut l_buf) = (Buffers::new(), Buffers::new(), Buffers::new());
     // Streaming stores need aligned outputs: a first block up to alignment.
     let head = if stream {
         first
@@ -828,7 +1007,6 @@ fn shade_into<L, M, P, const TERMS: bool>(
     } else {
         0
     };
-    let mut start = 0;
     while start < len {
         let block = if start == 0 && head > 0 && head < len {
             head
@@ -837,13 +1015,14 @@ fn shade_into<L, M, P, const TERMS: bool>(
         };
         let chunks = block.div_ceil(L::LANES);
         let padded = chunks * L::LANES;
-        let n = components(&mut n_buf, normals, start, block, padded);
-        // The last partial block writes through stack buffers.
+        let n = n_buf.components(normals, start, block, padded);
+        // A partial block (fewer samples than a chunk) writes through stack
+        // buffers.
         let partial = padded != block;
         let sink = if partial {
             let (tail_first, tail_second) = tail.get_or_insert((
-                [<L::Scalar as Real>::ZERO; BLOCK],
-                [<L::Scalar as Real>::ZERO; BLOCK],
+                [<L::Scalar as Real>::ZERO; TAIL],
+                [<L::Scalar as Real>::ZERO; TAIL],
             ));
             let second: &mut [L::Scalar] = if TERMS {
                 &mut tail_second[..padded]
@@ -861,7 +1040,6 @@ fn shade_into<L, M, P, const TERMS: bool>(
         };
         // Six monomorphizations of the inner loop: view uniform or per
         // sample, times one uniform light, one per-sample light, or several.
-        // One inner loop per light kind; everything else is the same.
         macro_rules! inner {
             ($view:expr, $lights:expr) => {
                 L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
@@ -883,7 +1061,7 @@ fn shade_into<L, M, P, const TERMS: bool>(
                 let view = $view;
                 match lights.0 {
                     LightsRepr::Uniform([light]) => {
-                        let directions = Broadcast(SoaVec3::splat(light.direction()));
+                        let directions = Broadcast(light.direction().to_array());
                         let single = ChunkLights::Single {
                             directions,
                             diffuse: light.diffuse(),
@@ -892,7 +1070,7 @@ fn shade_into<L, M, P, const TERMS: bool>(
                         inner!(view, single)
                     }
                     LightsRepr::Uniform(many) => {
-                        let many = ChunkLights::<_, Broadcast<L>>::Many(many);
+                        let many = ChunkLights::<_, Broadcast<L::Scalar>>::Many(many);
                         inner!(view, many)
                     }
                     LightsRepr::PerSample {
@@ -900,7 +1078,7 @@ fn shade_into<L, M, P, const TERMS: bool>(
                         diffuse,
                         specular,
                     } => {
-                        let directions = components(&mut l_buf, &directions, start, block, padded);
+                        let directions = l_buf.components(&directions, start, block, padded);
                         let single = ChunkLights::Single {
                             directions,
                             diffuse,
@@ -912,8 +1090,8 @@ fn shade_into<L, M, P, const TERMS: bool>(
             }};
         }
         match view {
-            Directions::Uniform(v) => run!(Broadcast(SoaVec3::splat(*v))),
-            per_sample => run!(components(&mut v_buf, per_sample, start, block, padded)),
+            Directions::Uniform(v) => run!(Broadcast(v.to_array())),
+            per_sample => run!(v_buf.components(per_sample, start, block, padded)),
         }
         if let (true, Some((tail_first, tail_second))) = (partial, &tail) {
             first[start..start + block].copy_from_slice(&tail_first[..block]);
@@ -946,18 +1124,18 @@ where
     let borrowable =
         normals.borrowable(false) && lights.borrowable(false) && view.borrowable(false);
     let mut tail = None;
-    let (mut n_buf, mut v_buf, mut l_buf) = (None, None, None);
+    let (mut n_buf, mut v_buf, mut l_buf) = (Buffers::new(), Buffers::new(), Buffers::new());
     let mut start = 0;
     while start < len {
         let block = block_len::<L>(borrowable, len - start);
         let chunks = block.div_ceil(L::LANES);
         let padded = chunks * L::LANES;
-        let n = components(&mut n_buf, normals, start, block, padded);
-        let l = components(&mut l_buf, lights, start, block, padded);
-        let v = components(&mut v_buf, view, start, block, padded);
+        let n = n_buf.components(normals, start, block, padded);
+        let l = l_buf.components(lights, start, block, padded);
+        let v = v_buf.components(view, start, block, padded);
         let partial = padded != block;
         let sink: &mut [L::Scalar] = if partial {
-            &mut tail.get_or_insert([<L::Scalar as Real>::ZERO; BLOCK])[..padded]
+            &mut tail.get_or_insert([<L::Scalar as Real>::ZERO; TAIL])[..padded]
         } else {
             &mut out[start..start + block]
         };

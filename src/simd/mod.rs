@@ -32,6 +32,7 @@ use core::fmt;
 use core::sync::atomic::{AtomicU8, Ordering};
 
 use crate::error::Error;
+use crate::real::Real;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
@@ -128,19 +129,16 @@ impl Backend {
     /// `SHADING_BACKEND` if it is available, else [`best`](Self::best).
     ///
     /// The environment is read once, at the first call; [`force`] overrides it.
+    #[inline]
     #[must_use]
     pub fn active() -> Self {
-        let mut state = FORCED.load(Ordering::Relaxed);
+        // The resolved choice is cached, so that this is one load per batch
+        // call: small batches pay for every instruction around them.
+        let mut state = ACTIVE.load(Ordering::Relaxed);
         if state == UNSET {
-            state = from_environment().map_or(AUTO, Backend::index);
-            // A concurrent `force` wins over the environment.
-            let _ = FORCED.compare_exchange(UNSET, state, Ordering::Relaxed, Ordering::Relaxed);
-            state = FORCED.load(Ordering::Relaxed);
+            state = init_active();
         }
-        match state {
-            AUTO => Self::best(),
-            index => Self::ALL[usize::from(index).min(Self::ALL.len() - 1)],
-        }
+        Self::ALL[usize::from(state).min(Self::ALL.len() - 1)]
     }
 
     /// `Ok(self)` if available, else [`Error::BackendUnavailable`].
@@ -173,11 +171,21 @@ impl fmt::Display for Backend {
     }
 }
 
-/// `FORCED` states besides a backend's index: automatic selection, and not
-/// yet initialized from the environment.
-const AUTO: u8 = u8::MAX;
-const UNSET: u8 = u8::MAX - 1;
-static FORCED: AtomicU8 = AtomicU8::new(UNSET);
+/// The index in [`Backend::ALL`] of the backend batches run on, or `UNSET`
+/// before the first call of [`Backend::active`] or [`force`].
+static ACTIVE: AtomicU8 = AtomicU8::new(UNSET);
+const UNSET: u8 = u8::MAX;
+
+/// The first call of [`Backend::active`]: reads the environment, then
+/// detects.
+#[cold]
+#[inline(never)]
+fn init_active() -> u8 {
+    let state = from_environment().unwrap_or_else(Backend::best).index();
+    // A concurrent `force` wins over the environment.
+    let _ = ACTIVE.compare_exchange(UNSET, state, Ordering::Relaxed, Ordering::Relaxed);
+    ACTIVE.load(Ordering::Relaxed)
+}
 
 /// The available backend named by `SHADING_BACKEND`, if any.
 fn from_environment() -> Option<Backend> {
@@ -210,9 +218,9 @@ fn from_environment() -> Option<Backend> {
 pub fn force(backend: Option<Backend>) -> Result<(), Error> {
     let value = match backend {
         Some(b) => b.check()?.index(),
-        None => AUTO,
+        None => Backend::best().index(),
     };
-    FORCED.store(value, Ordering::Relaxed);
+    ACTIVE.store(value, Ordering::Relaxed);
     Ok(())
 }
 
@@ -238,6 +246,13 @@ mod dispatch {
 
 pub(crate) use dispatch::{Dispatch, Job};
 
+/// Runs `job` on one lane. Out of line (as the SSE2 path), so that the
+/// dispatch stays small for the backends with their own functions.
+#[inline(never)]
+fn run_scalar<T: Real, J: Job<T>>(job: J) -> J::Output {
+    job.run::<T>()
+}
+
 impl Dispatch for f32 {
     #[inline]
     fn run_on<J: Job<f32>>(backend: Backend, job: J) -> J::Output {
@@ -252,7 +267,7 @@ impl Dispatch for f32 {
         // ever be missing: never a panic on the batch path.
         match job {
             Ok(output) => output,
-            Err(job) => job.run::<f32>(),
+            Err(job) => run_scalar(job),
         }
     }
 }
@@ -269,7 +284,7 @@ impl Dispatch for f64 {
         };
         match job {
             Ok(output) => output,
-            Err(job) => job.run::<f64>(),
+            Err(job) => run_scalar(job),
         }
     }
 }

@@ -360,13 +360,13 @@ impl Lane for F64x2 {
 }
 
 /// Runs `job` on 4 `f32` lanes. SSE2 is always present on x86-64.
-#[inline]
+#[inline(never)]
 pub(crate) fn run_f32<J: Job<f32>>(job: J) -> J::Output {
     job.run::<F32x4>()
 }
 
 /// Runs `job` on 2 `f64` lanes.
-#[inline]
+#[inline(never)]
 pub(crate) fn run_f64<J: Job<f64>>(job: J) -> J::Output {
     job.run::<F64x2>()
 }
