@@ -29,21 +29,34 @@
 //! Counted in the AVX-512 code of a Phong batch (16 `f32` lanes per
 //! register), per register of samples:
 //!
-//! - fast tier: ~36 vector instructions (3 for the centred `frexp`, 9 FMAs
-//!   for `P`, 5 for `Q`, `round`, `scalef`, 4 compare-and-selects), against
-//!   ~20 for the rest of Phong (three dot products, `R·V`, clamps, the
-//!   no-highlight select) and 6 loads;
+//! - fast tier: ~39 vector instructions: 3 for the centred `frexp`, 8 FMAs
+//!   and 3 multiplications for `P`, 4 + 1 for `Q`, `round`, `scalef`, 4
+//!   compare-and-selects; against ~20 for the rest of Phong (three dot
+//!   products, `R·V`, clamps, the no-highlight select) and 6 loads;
 //! - accurate tier: the same steps on two `f64` registers (13 + 7
 //!   polynomial terms each) plus 4 conversions: ~2.5x the fast tier's work.
 //!
-//! The instructions are cheap; the dependency chain is not: one register's
-//! `pow` is ~30 dependent operations (~130 cycles at 4 cycles each), and the
-//! out-of-order window holds only two or three such chains. The batch
-//! driver therefore runs the kernels on [`Pair`](crate::Pair) lanes —
-//! two registers (four in the fast tier) whose instructions interleave op
-//! by op — which measured 1.2x–1.3x faster on the AVX-512 machine this was
-//! tuned on. Integral exponents take `⌈log2 α⌉ + popcount(α) − 1`
-//! multiplications instead (α = 32: 5), about half the fast tier's time.
+//! The instructions are cheap; the dependency chain is not. One register's
+//! way from its loads to its store is ~100 cycles of latency (the dot
+//! products ~16, `pow` the rest), and the scheduler holds only about a
+//! hundred waiting instructions, so only two or three registers are ever
+//! in flight: the time per register is roughly chain latency × instructions
+//! per register ÷ scheduler size, not the instruction count ÷ 2 FMA ports
+//! (which would be ~4x less). Hence three choices:
+//!
+//! - the batch driver runs the kernels on [`Pair`](crate::Pair) lanes, two
+//!   registers (four in the fast tier) whose instructions interleave op by
+//!   op: 1.2x–1.3x on the AVX-512 machine this was tuned on;
+//! - the polynomials are evaluated by Estrin's scheme, not Horner's: `P`'s
+//!   chain is 4 multiply-adds instead of 8 (`Q`'s 3 instead of 4), for three
+//!   more multiplications: about 10% faster in both tiers (min-of-200 timings,
+//!   1 Ki samples: fast 0.90 → 0.83, accurate 1.96 → 1.72 ns per sample);
+//! - integral exponents take `⌈log2 α⌉ + popcount(α) − 1` multiplications
+//!   instead (α = 32: 5), about half the fast tier's time.
+//!
+//! What would go further: a table-driven `log2` (16 sub-intervals of the
+//! mantissa looked up with one permute, then a degree-3 polynomial) would
+//! cut both the instructions and the chain of step 2 by about half.
 //! `BENCHMARKS.md` has the measured table.
 //!
 //! # Special cases (both tiers, every backend)
@@ -221,16 +234,51 @@ const ACCURATE_F64: Poly<f64, 13, 7> = Poly {
     ],
 };
 
-/// `c[0] + x·(c[1] + x·(…))`, with fusable steps.
+/// `c[0] + c[1]·x + … + c[N−1]·x^(N−1)` by Estrin's scheme, with fusable
+/// steps: neighbouring coefficients pair up as `c[i] + c[i+1]·x`, the pairs
+/// combine with `x²`, those with `x⁴`, and so on. Its dependency chain is
+/// `⌈log2 N⌉` multiply-adds (4 for `N = 9`) where Horner's is `N − 1` (8),
+/// for one or two more multiplications: the kernels are bound by their
+/// chains' latency (see "What costs the time" above). `N ≤ 16`.
 #[inline(always)]
-fn horner<L: Lane, const N: usize>(x: L, c: &[L::Scalar; N]) -> L {
-    let mut acc = L::splat(c[N - 1]);
-    let mut i = N - 1;
-    while i > 0 {
-        i -= 1;
-        acc = L::mul_add(acc, x, L::splat(c[i]));
+fn estrin<L: Lane, const N: usize>(x: L, c: &[L::Scalar; N]) -> L {
+    const { assert!(N >= 2 && N <= 16) };
+    // Every level as `Option`s indexed by constants, so that after inlining
+    // the missing terms vanish at compile time and the values stay in
+    // registers (an array of lanes would live on the stack). Macros, not
+    // closures: closures would not inherit the backends' target features.
+    macro_rules! pair {
+        ($i:expr) => {
+            if $i + 1 < N {
+                Some(L::mul_add(L::splat(c[$i + 1]), x, L::splat(c[$i])))
+            } else if $i < N {
+                Some(L::splat(c[$i]))
+            } else {
+                None
+            }
+        };
     }
-    acc
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let quads = [
+        join(pair!(0), pair!(2), x2),
+        join(pair!(4), pair!(6), x2),
+        join(pair!(8), pair!(10), x2),
+        join(pair!(12), pair!(14), x2),
+    ];
+    let octs = [join(quads[0], quads[1], x4), join(quads[2], quads[3], x4)];
+    join(octs[0], octs[1], x8).unwrap_or(x)
+}
+
+/// `low + high·power`, or whichever of the two is present.
+#[inline(always)]
+fn join<L: Lane>(low: Option<L>, high: Option<L>, power: L) -> Option<L> {
+    match (low, high) {
+        (Some(low), Some(high)) => Some(L::mul_add(high, power, low)),
+        (low, None) => low,
+        (None, high) => high,
+    }
 }
 
 /// Steps 1–4 of the module docs for `α > 0`; results below `2^y_min` are 0.
@@ -247,12 +295,12 @@ fn pow_poly<L: Lane, const NL: usize, const NE: usize>(
 
     let (e, m) = x.frexp_centered();
     let t = m - one;
-    let log2_x = L::mul_add(t, horner(t, &poly.log2), e);
+    let log2_x = L::mul_add(t, estrin(t, &poly.log2), e);
 
     let y = log2_x * L::splat(alpha);
     let k = y.round_int();
     let f = y - k;
-    let p = L::mul_add(f, horner(f, &poly.exp2), one);
+    let p = L::mul_add(f, estrin(f, &poly.exp2), one);
     let result = p.scale_pow2(k);
 
     let max_y = L::splat(<L::Scalar as Real>::MAX_EXP_POW2);
