@@ -11,6 +11,35 @@
 //! naming the argument and both lengths, and writes nothing. Evaluation
 //! itself cannot fail and never panics.
 //!
+//! # Accuracy
+//!
+//! The error of a batch, relative to the model evaluated exactly on the
+//! *same* `f32` inputs, is bounded as follows (`u = 2^−24`; every backend,
+//! fused or not; inputs of unit length to within `f32` rounding;
+//! `tests/simd.rs` checks it on random inputs for both tiers and α from 1
+//! to 1000). Let `c` be the exact lobe cosine and `c⁺ = max(c, 0)`:
+//!
+//! - the computed cosine is within `e` of `c`: `e = 21u` for Phong's
+//!   `R·V = 2(N·L)(N·V) − L·V` (three dot products of `γ₃ ≤ 3u` each, the
+//!   product and the difference), `e = 9u` for Blinn-Phong's
+//!   `N·H = N·(L+V)/|L+V|` (the rounded sum, two dot products, a square
+//!   root and a quotient, all relative to `|L+V|`);
+//! - so the specular term `k_s·i_s·(c⁺)^α` is within
+//!   `k_s·i_s·(D + (c⁺ + e)^α·(ε + 3u) + τ)`, where `D` is the cosine's
+//!   error carried through `x^α`: `α·(c⁺ + e)^(α−1)·e` for `α ≥ 1`, and
+//!   `min(e^α, α·(c⁺ − e)^(α−1)·e)` for `α < 1` (the second where
+//!   `c⁺ > e`); `ε`, `τ` are the tier's relative and absolute
+//!   errors ([`crate::pow`]: accurate `ε = 3u` (1.5 ULP), `τ = 2^−126`;
+//!   fast `ε = 1e-5`, `τ = 1e-11`);
+//! - the diffuse term `k_d·i_d·max(N·L, 0)` is within `k_d·i_d·5u`, and the
+//!   total adds `2u` of itself for its two sums.
+//!
+//! `D` dominates for large α: at `α = 32` and `c⁺ = 1`, the rounding of the
+//! cosine alone allows `32·21u ≈ 4e-5` relative (typical errors are a tenth
+//! of that); an exactly rounded `R·V` would still leave `α·u/2 ≈ 1e-6`.
+//! Within `4u` of the terminator (`|N·L| ≤ 4u`) the highlight gate
+//! `N·L > 0` may go either way (see [`crate::simd`]).
+//!
 //! ```
 //! use shading::batch::{BatchLights, BatchOptions, Directions, SoaSlices};
 //! use shading::{Light, Phong, ShadingModel, Vec3};
