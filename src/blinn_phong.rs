@@ -12,9 +12,11 @@ glossy_model!(
     /// `H = normalize(L + V)` and the specular term `0` where `N·L ≤ 0` or
     /// `L = −V`.
     ///
-    /// `N·H` is computed as `(N·L + N·V)/sqrt(2 + 2 L·V)`, equal for unit
-    /// vectors. At matched highlights Blinn-Phong's `α` is about 4 times
-    /// Phong's. Evaluate it through [`ShadingModel`].
+    /// `N·H` is computed as `N·(L+V)/|L+V|` from the vector `L + V` (equal
+    /// to `(N·L + N·V)/sqrt(2 + 2 L·V)` for unit vectors, without that
+    /// form's cancellation near `L = −V`). At matched highlights
+    /// Blinn-Phong's `α` is about 4 times Phong's. Evaluate it through
+    /// [`ShadingModel`], whose docs give the outcome of bad inputs.
     ///
     /// Error: as [`Phong`], with `c = N·H` (≤ 5 ULP absolute).
     ///

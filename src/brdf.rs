@@ -36,10 +36,12 @@ pub enum EnergyPolicy {
     #[default]
     Reject,
     /// Scale `k_d` and `k_s` by one factor so that the largest albedo is
-    /// exactly at most 1 (Mitsuba 0.6 rescales too, and warns).
+    /// exactly at most 1 (Mitsuba 0.6 rescales too, and warns); any finite
+    /// coefficients, `f32::MAX` included.
     Rescale,
     /// Keep the coefficients: the BRDF may gain energy. For art-directed
-    /// shading only; [`Brdf::albedo_bound`] says by how much.
+    /// shading only; [`Brdf::albedo_bound`] says by how much. Huge
+    /// coefficients may make the BRDF's values overflow to `+∞`.
     Allow,
 }
 
@@ -49,6 +51,21 @@ pub enum EnergyPolicy {
 /// `debug_assert!`). Never panics in release builds; NaN inputs give NaN
 /// where the formula uses them (or 0 where they put a direction below the
 /// surface).
+///
+/// # Bad input
+/// The crate's BRDFs, every method (the policy of the
+/// [crate docs](crate#bad-input)):
+///
+/// - `f` is 0 unless `N·L > 0` and `N·V > 0` (on the horizon too); a NaN
+///   cosine is not `≤ 0`, so NaN reaches the result unless the other
+///   direction is below the surface. A NaN or infinite `N·L` or `N·V`
+///   makes even the constant Lambert BRDF NaN.
+/// - A non-unit `n`, `l` or `v` fails the debug assertion of
+///   [`eval`](Self::eval) and [`eval_times_cos`](Self::eval_times_cos); in
+///   release builds, and always in [`eval_cosines`](Self::eval_cosines)
+///   and [`eval_batch`](Self::eval_batch), which check nothing, the
+///   formula runs on the cosines as they come: `+∞` or an overflowing
+///   `x^n` gives `+∞` or NaN, `−∞` clamps to 0.
 pub trait Brdf<T: Real>: Copy {
     /// `f(L, V)` in 1/sr, **without** the cosine `N·L`.
     #[must_use]
@@ -75,6 +92,10 @@ pub trait Brdf<T: Real>: Copy {
     /// batches and [`crate::verify`] included.
     ///
     /// For unit vectors every isotropic BRDF is a function of these three.
+    /// The crate's BRDFs take the cosines as given, unchecked (see the
+    /// [trait docs](Self#bad-input)), with `N·H` from the identities
+    /// `N·L + N·V` and `2 + 2 L·V`: `L·V ≤ −1` means no half vector, so no
+    /// highlight.
     #[must_use]
     fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T;
 
@@ -117,6 +138,12 @@ pub trait Brdf<T: Real>: Copy {
     /// per-sample input's length differs from `out.len()`,
     /// [`Error::BackendUnavailable`] for a forced backend the CPU lacks;
     /// `out` is then untouched.
+    ///
+    /// # Bad input
+    /// Per sample as [`eval`](Self::eval) in release builds (the
+    /// [trait docs](Self#bad-input)): no unit checks, and a bad sample
+    /// changes only its own output. An empty batch is `Ok`; the slices may
+    /// start at any offset, with the same results bit for bit.
     #[inline]
     fn eval_batch(
         &self,
@@ -203,7 +230,8 @@ impl<T: Real> LambertBrdf<T> {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming `k_d` if NaN, infinite or
-    /// negative; [`Error::EnergyGain`] if `k_d > 1`.
+    /// negative; [`Error::EnergyGain`] if `k_d > 1`. `−0` and subnormal
+    /// values are accepted as given.
     #[inline]
     pub fn new(k_d: T) -> Result<Self, Error> {
         Self::with_policy(k_d, EnergyPolicy::Reject)
@@ -289,7 +317,8 @@ impl<T: Real> ModifiedPhongBrdf<T> {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming `k_d`, `k_s` or `exponent` if NaN,
-    /// infinite or negative; [`Error::EnergyGain`] if `k_d + k_s > 1`.
+    /// infinite or negative; [`Error::EnergyGain`] if `k_d + k_s > 1`. `−0`,
+    /// subnormal values and any finite exponent are accepted.
     #[inline]
     pub fn new(k_d: T, k_s: T, exponent: T) -> Result<Self, Error> {
         Self::with_policy(k_d, k_s, exponent, EnergyPolicy::Reject)
@@ -431,6 +460,7 @@ impl<T: Real> BlinnPhongBrdf<T> {
     /// # Errors
     /// [`Error::InvalidParameter`] naming `k_d`, `k_s` or `exponent` if NaN,
     /// infinite or negative; [`Error::EnergyGain`] if the bound exceeds 1.
+    /// `−0`, subnormal values and any finite exponent are accepted.
     #[inline]
     pub fn new(
         k_d: T,

@@ -26,7 +26,9 @@ macro_rules! glossy_model {
             ///
             /// # Errors
             /// [`Error::InvalidParameter`]($crate::Error::InvalidParameter) naming `k_d`, `k_s` or `shininess`
-            /// if it is NaN, infinite or negative.
+            /// if it is NaN, infinite or negative. `−0` (as 0), subnormal and
+            /// huge finite values are accepted as given (results may then
+            /// overflow to `+∞`).
             #[inline]
             pub fn new(k_d: T, k_s: T, shininess: T) -> Result<Self, $crate::Error> {
                 Ok(Self {
@@ -40,7 +42,8 @@ macro_rules! glossy_model {
             /// The same model with ambient coefficient `k_a`.
             ///
             /// # Errors
-            /// [`Error::InvalidParameter`]($crate::Error::InvalidParameter) naming `k_a` if it is NaN, infinite or negative.
+            /// [`Error::InvalidParameter`]($crate::Error::InvalidParameter) naming `k_a` if it is NaN, infinite or negative;
+            /// other values as in [`new`](Self::new).
             #[inline]
             pub fn with_ambient(self, k_a: T) -> Result<Self, $crate::Error> {
                 Ok(Self {

@@ -11,8 +11,10 @@ use crate::real::Real;
 /// `I = k_a·I_a + k_d·i_d·max(N·L, 0)`
 ///
 /// which with the defaults `k_a = 1`, `i_d = 1` is the paper's
-/// `I = I_a + k_d(N·L)`. The specular term is always 0 and `V` is unused.
-/// Evaluate it through [`ShadingModel`].
+/// `I = I_a + k_d(N·L)`. The specular term is always 0 and `V` is unused
+/// (a bad `V` changes nothing, though the one-sample methods still check
+/// it is unit in debug builds). Evaluate it through [`ShadingModel`], whose
+/// docs give the outcome of bad inputs.
 ///
 /// Error: the diffuse term is within 2 ULP of `k_d·i_d·max(N·L, 0)` for the
 /// computed `N·L` (3 more for `N·L` itself).
@@ -35,7 +37,9 @@ impl<T: Real> Lambert<T> {
     /// Lambert with diffuse coefficient `k_d` and `k_a = 1`.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] naming `k_d` if it is NaN, infinite or negative.
+    /// [`Error::InvalidParameter`] naming `k_d` if it is NaN, infinite or
+    /// negative. `−0`, subnormal and huge finite values are accepted as
+    /// given (results may then overflow to `+∞`).
     #[inline]
     pub fn new(k_d: T) -> Result<Self, Error> {
         Ok(Self {
@@ -47,7 +51,8 @@ impl<T: Real> Lambert<T> {
     /// The same model with ambient coefficient `k_a`.
     ///
     /// # Errors
-    /// [`Error::InvalidParameter`] naming `k_a` if it is NaN, infinite or negative.
+    /// [`Error::InvalidParameter`] naming `k_a` if it is NaN, infinite or
+    /// negative; other values as in [`new`](Self::new).
     #[inline]
     pub fn with_ambient(self, k_a: T) -> Result<Self, Error> {
         Ok(Self {

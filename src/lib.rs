@@ -51,7 +51,38 @@
 //! Parameters are validated where they are made and rejected with an
 //! [`Error`] naming the parameter and its value. Evaluation never panics
 //! in release builds; unit input vectors are a precondition checked by
-//! `debug_assert!`, and NaN inputs give NaN.
+//! `debug_assert!`, and NaN inputs give NaN. The next section has the
+//! whole policy.
+//!
+//! # Bad input
+//!
+//! What the public functions do with input outside their domain. Each
+//! function's docs name its case (in a "Bad input" or "Errors" section, or
+//! on its trait or type); `tests/bad_input.rs` sends every public function
+//! every kind of input below and asserts the outcome (`cargo test --test
+//! bad_input -- --nocapture` prints the matrix).
+//!
+//! | input | outcome |
+//! |---|---|
+//! | a **parameter** (a model's `k_d`, `k_s`, `α`, `k_a`; a light's powers; a BRDF's coefficients and exponent; a lobe's exponent; a roughness) that is NaN, `±∞` or negative | [`Error::InvalidParameter`] naming the parameter, with its value; nothing is made. `−0` is `≥ 0` and accepted (kept as given), and so are subnormal and huge finite values, whose results may then overflow to `+∞` |
+//! | BRDF coefficients past the energy limit (`k_d + g·k_s > 1`) | [`Error::EnergyGain`] under [`EnergyPolicy::Reject`]; under `Rescale` both scaled so that the albedo bound is at most 1; under `Allow` kept |
+//! | a **NaN** component of an input the formula uses (`N`, `L`, `V`, `I_a`, a cosine, a colour) | NaN out, also through `x⁰ = 1`; 0 only where a clamp decides without it (a BRDF whose *other* direction is below the surface). A sampler gives **no sample** (`None`; zeros in a batch), a density NaN, an inverse map `None` |
+//! | a **non-unit** direction: `±∞` or huge components, the zero vector, too long or too short | a precondition, checked by `debug_assert!` in the one-sample API (a panic in debug builds, "… must be a unit vector"), never in batches and wide types. Otherwise the formula runs on the cosines as they come, in IEEE arithmetic, without normalizing: the clamps still apply (a zero vector's cosines are 0: no diffuse term, no highlight; a cosine of `−∞` clamps to 0), and a cosine that is `+∞` or overflows makes the result non-finite (`+∞`, or NaN where `∞ − ∞` or `0·∞` occurs, or where the lobe's `x^α` meets `∞`) |
+//! | a direction on or below the horizon (`N·L ≤ 0`, `N·V ≤ 0`) | the models' clamps: no diffuse term and no highlight where `N·L ≤ 0`; a BRDF is 0 unless both `N·L > 0` and `N·V > 0`; no sample, density 0 |
+//! | batch slices of **unequal lengths** | [`Error::LengthMismatch`] naming the argument, with both lengths; **nothing is written** |
+//! | empty batch slices | `Ok(())` |
+//! | sub-slices at any offset (any alignment) | the same results, bit for bit |
+//! | a forced backend the CPU lacks | [`Error::BackendUnavailable`]; nothing is written |
+//!
+//! A batch evaluates each sample on its own: a bad sample changes only its
+//! own outputs. Nothing panics in release builds except the documented
+//! slice preconditions of [`Lane::load`] and [`Lane::store`] (a slice
+//! shorter than the lanes panics rather than being read or written out of
+//! bounds, like glam's `from_slice`). Where the docs say **unspecified**
+//! (the lane operations outside their domains, [`sampling::sin_cos_turns`]
+//! beyond its range, random numbers outside `[0, 1)`, non-unit directions
+//! in sampling and verification), the result is some value, never a panic
+//! or undefined behaviour.
 
 #![no_std]
 #![cfg_attr(docsrs, feature(doc_cfg))]

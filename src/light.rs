@@ -31,7 +31,11 @@ impl<T: Real> Light<T> {
     /// A light in direction `direction` (unit, pointing from the surface to
     /// the light) with unit diffuse and specular power.
     ///
-    /// Precondition: `direction` is unit (checked by `debug_assert!`).
+    /// Precondition: `direction` is unit (checked by `debug_assert!`; a NaN
+    /// direction passes the check). The direction is stored as given: NaN
+    /// then gives NaN where it is shaded, and in release builds a non-unit
+    /// one is used as it is (see [`ShadingModel`](crate::ShadingModel)'s
+    /// bad input). Deserializing (the `serde` feature) checks it always.
     #[inline]
     #[must_use]
     pub fn new(direction: impl Into<T::Vec3>) -> Self {
@@ -49,7 +53,8 @@ impl<T: Real> Light<T> {
     ///
     /// # Errors
     /// [`Error::InvalidParameter`] naming `diffuse` or `specular` if it is
-    /// NaN, infinite or negative.
+    /// NaN, infinite or negative (`−0` is accepted). The direction is not
+    /// validated beyond [`new`](Self::new)'s debug assertion.
     #[inline]
     pub fn with_powers(
         direction: impl Into<T::Vec3>,
@@ -104,7 +109,7 @@ pub struct Terms<T> {
 
 impl<T: Lane> Terms<T> {
     /// `ambient + diffuse + specular`, summed in that order (error ≤ 1 ULP
-    /// of the total on top of the terms' own).
+    /// of the total on top of the terms' own). IEEE: a NaN term gives NaN.
     #[inline]
     #[must_use]
     pub fn total(&self) -> T {
@@ -115,6 +120,8 @@ impl<T: Lane> Terms<T> {
 impl<T: Real> Terms<T> {
     /// The RGB colour `ambient·colors.ambient + diffuse·colors.diffuse +
     /// specular·colors.specular` (component-wise; colours are linear RGB).
+    /// Colours are used as given (not validated): IEEE arithmetic, NaN
+    /// propagates.
     ///
     /// ```
     /// use shading::{SurfaceColor, Terms, Vec3};
@@ -143,7 +150,8 @@ impl<T: Lane> Add for Terms<T> {
     }
 }
 
-/// The linear-RGB colours that tint each term of [`Terms`].
+/// The linear-RGB colours that tint each term of [`Terms`]; any values,
+/// used as given.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SurfaceColor<V> {
     /// Multiplies the ambient term.

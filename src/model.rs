@@ -29,6 +29,25 @@ use crate::vector::debug_assert_unit;
 /// is then finite and every term `≥ 0`. Evaluation never panics in release
 /// builds. A NaN component anywhere the formula uses it gives a NaN total.
 /// Non-unit vectors are not normalized: the cosines are used as they come.
+///
+/// # Bad input
+/// For every method (the policy of the [crate docs](crate#bad-input)):
+///
+/// - NaN in `N`, `V`, an `L` or `I_a` gives NaN in each term that uses it
+///   (Lambert does not use `V`), even through `x⁰ = 1` at `α = 0`.
+/// - A non-unit `N`, `V` or `L` (`±∞` or huge components, zero, long,
+///   short) fails the debug assertion of the one-sample methods (the
+///   light's at [`Light::new`]); in release builds, and always in
+///   [`terms_wide`](Self::terms_wide) and the batches, which check
+///   nothing, the formula runs on the cosines as they come: a zero vector
+///   gives no diffuse term and no highlight, a cosine of `−∞` clamps to
+///   0, one of `+∞` gives `+∞` (diffuse) or NaN (the lobe), and an
+///   overflowing `x^α` gives `+∞` or NaN (where `2(N·L)(N·V)` overflows
+///   unfused).
+/// - `N·L ≤ 0` (also exactly 0, and `L = −V` for Blinn-Phong): no
+///   diffuse term and no highlight; `N·V` is not clamped.
+/// - `I_a` is not validated: a negative or infinite ambient intensity is
+///   used as given.
 pub trait ShadingModel<T: Real>: Copy {
     /// The ambient coefficient `k_a`.
     #[must_use]
@@ -90,6 +109,9 @@ pub trait ShadingModel<T: Real>: Copy {
     ///
     /// Same formula and special values as [`terms`](Self::terms); the error
     /// bound is the tier's (see [`crate::pow`]) on top of the scalar one.
+    /// Bad input: lane by lane as in the [trait docs](Self#bad-input), with
+    /// no unit check of the lanes (the light's direction is checked by
+    /// [`Light::new`]); a bad lane changes only its own terms.
     #[inline]
     #[must_use]
     fn terms_wide<L: Lane<Scalar = T>>(
@@ -114,7 +136,8 @@ pub trait ShadingModel<T: Real>: Copy {
         }
     }
 
-    /// The separate terms for one light.
+    /// The separate terms for one light. Bad input: see the
+    /// [trait docs](Self#bad-input).
     ///
     /// ```
     /// use shading::{Light, Phong, ShadingModel, Vec3};
@@ -149,6 +172,7 @@ pub trait ShadingModel<T: Real>: Copy {
     }
 
     /// The total intensity `I` for one light: [`terms`](Self::terms)`.total()`.
+    /// Bad input: see the [trait docs](Self#bad-input).
     ///
     /// Error: within `4 + e_pow` ULP of the exact value for the given f32/f64
     /// inputs where no cancellation occurs in `R·V` or `N·H` (`e_pow ≤ 1` is
@@ -165,7 +189,9 @@ pub trait ShadingModel<T: Real>: Copy {
         self.terms(ambient, n, v, light).total()
     }
 
-    /// The separate terms summed over several lights (in slice order).
+    /// The separate terms summed over several lights (in slice order); no
+    /// lights give the ambient term alone. Bad input: see the
+    /// [trait docs](Self#bad-input).
     ///
     /// ```
     /// use shading::{Lambert, Light, ShadingModel, Vec3};
@@ -205,7 +231,8 @@ pub trait ShadingModel<T: Real>: Copy {
         terms
     }
 
-    /// The total intensity over several lights.
+    /// The total intensity over several lights (the ambient term alone for
+    /// none). Bad input: see the [trait docs](Self#bad-input).
     #[inline]
     #[must_use]
     fn intensity_lights(
@@ -220,7 +247,9 @@ pub trait ShadingModel<T: Real>: Copy {
 
     /// Linear RGB: `k_a·ambient ⊙ C_a + Σ color_i ⊙ (diffuse_i·C_d + specular_i·C_s)`,
     /// where `ambient` is the scene's RGB ambient intensity and `C_*` the
-    /// surface's colours.
+    /// surface's colours. Colours and `ambient` are used as given (NaN
+    /// propagates per component); no lights give the ambient term alone.
+    /// Bad input: see the [trait docs](Self#bad-input).
     ///
     /// ```
     /// use shading::{ColoredLight, Light, Phong, ShadingModel, SurfaceColor, Vec3};
@@ -270,6 +299,13 @@ pub trait ShadingModel<T: Real>: Copy {
     /// `normals`, `view` or `lights` if a per-sample input's length differs
     /// from `out.len()`, [`Error::BackendUnavailable`](crate::Error::BackendUnavailable)
     /// for a forced backend the CPU lacks; `out` is then untouched.
+    ///
+    /// # Bad input
+    /// Per sample as [`intensity`](Self::intensity) in release builds (the
+    /// [trait docs](Self#bad-input)): directions are not checked, and a bad
+    /// sample changes only its own output. Uniform lights are checked by
+    /// [`Light::new`] where they are made. An empty batch is `Ok`; the
+    /// slices may start at any offset, with the same results bit for bit.
     #[inline]
     fn intensity_batch(
         &self,
@@ -301,7 +337,8 @@ pub trait ShadingModel<T: Real>: Copy {
     /// # Errors
     /// As [`intensity_batch`](Self::intensity_batch), and
     /// [`Error::LengthMismatch`](crate::Error::LengthMismatch) naming
-    /// `specular` if its length differs from `diffuse.len()`.
+    /// `specular` if its length differs from `diffuse.len()`; nothing is
+    /// written then. Bad input as [`intensity_batch`](Self::intensity_batch).
     #[inline]
     fn terms_batch(
         &self,

@@ -14,7 +14,8 @@ glossy_model!(
     /// With `k_a = 1` and unit light powers this is the paper's
     /// `I = I_a + k_d(N·L) + k_s(R·V)^α i_s`. `R·V` is computed as
     /// `2(N·L)(N·V) − L·V`, which equals `R·V` for unit vectors. Evaluate
-    /// it through [`ShadingModel`].
+    /// it through [`ShadingModel`], whose docs give the outcome of bad
+    /// inputs.
     ///
     /// Error: the specular term is within `2 + 1` ULP of
     /// `k_s·i_s·c^α` for the computed `c = R·V`; the rounding of `c`
