@@ -20,7 +20,7 @@ pub enum Error {
     InvalidParameter {
         /// The parameter's name, as in the constructor's signature.
         name: &'static str,
-        /// The value given (widened to `f64` exactly).
+        /// The value given (widened to `f64` exactly; NaN for NaN).
         value: f64,
         /// What the parameter must satisfy.
         requirement: &'static str,

@@ -10,6 +10,11 @@ use crate::vector::{debug_assert_unit, Vector3};
 /// Built with glam's `any_orthonormal_pair` (Duff et al. 2017, branch-free,
 /// continuous except across `n.z = 0`'s sign change).
 ///
+/// # Bad input
+/// [`to_world`](Self::to_world) and [`to_local`](Self::to_local) are
+/// linear maps of any vector, in IEEE arithmetic (NaN propagates, `0·∞` is
+/// NaN); they check nothing, and for an orthonormal frame keep lengths.
+///
 /// ```
 /// use shading::{Frame, Vec3};
 /// let n = Vec3::new(1.0, 2.0, 2.0) / 3.0;
@@ -33,7 +38,8 @@ impl<V: Vector3> Frame<V> {
     /// The frame around the unit normal `n`.
     ///
     /// Precondition: `n` is unit (checked by `debug_assert!`). The basis is
-    /// orthonormal to within a few ULP.
+    /// orthonormal to within a few ULP. A NaN normal gives NaN in `t` and
+    /// `b`; another non-unit one (in release builds) an unspecified basis.
     #[inline]
     #[must_use]
     pub fn from_normal(n: V) -> Self {
@@ -59,6 +65,9 @@ impl<V: Vector3> Frame<V> {
 
     /// The world direction at polar angle `theta` from `n` and azimuth `phi`
     /// from `t` towards `b`: `to_world(spherical_direction(theta, phi))`.
+    ///
+    /// Bad input as [`spherical_direction`]: unit for any finite angles,
+    /// NaN for a NaN or infinite one.
     #[inline]
     #[must_use]
     pub fn direction(&self, theta: V::Scalar, phi: V::Scalar) -> V {
@@ -71,6 +80,10 @@ impl<V: Vector3> Frame<V> {
 ///
 /// Angles in radians; any finite values are accepted. Error: each component
 /// within 2 ULP (one `sin`/`cos` each plus one product).
+///
+/// # Bad input
+/// Any finite angles, huge ones included, give a unit vector; a NaN or
+/// infinite angle gives NaN components (`sin` and `cos` of `±∞`).
 ///
 /// ```
 /// use shading::{spherical_direction, Vec3};
@@ -87,7 +100,10 @@ pub fn spherical_direction<V: Vector3>(theta: V::Scalar, phi: V::Scalar) -> V {
 
 /// The polar angle `θ = acos(clamp(d·n, −1, 1))` between `d` and `n`, in `[0, π]`.
 ///
-/// Precondition: both unit. NaN in gives NaN.
+/// Precondition: both unit (not checked). A NaN cosine (from a NaN
+/// component, or `0·∞`) gives NaN; any other an angle in `[0, π]`, since
+/// the cosine is clamped (a zero vector gives `π/2`, a cosine of `±∞` 0 or
+/// `π`).
 #[inline]
 #[must_use]
 pub fn angle_between<V: Vector3>(d: V, n: V) -> V::Scalar {

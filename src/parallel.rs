@@ -17,7 +17,9 @@
 //! best, as for the serial call) and every chunk runs on it.
 //!
 //! Errors are the serial call's, checked for the whole batch before any
-//! chunk runs: on an error nothing is written.
+//! chunk runs: on an error nothing is written. Bad samples give the serial
+//! call's outcomes (see the [crate docs](crate#bad-input)), since every
+//! sample is the serial call's, bit for bit.
 //!
 //! ```
 //! use shading::batch::{BatchOptions, Directions, SoaSlices};

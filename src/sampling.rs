@@ -22,6 +22,23 @@
 //!   returned density is always `> 0` and a returned weight always finite;
 //!   never NaN for valid inputs.
 //!
+//! # Bad input
+//!
+//! (The crate's policy is in the [crate docs](crate#bad-input).)
+//!
+//! - NaN in `n`, in `v` where the sampler uses it, or in `u`: **no
+//!   sample** (`None`; zeros in a batch). A density of a NaN input is
+//!   NaN; an inverse map of one is `None`.
+//! - `u` outside `[0, 1)²` (`±∞`, huge, `1`): the direction is
+//!   unspecified, but the guarantee above holds whatever the input: a
+//!   returned density is `> 0` and a returned weight finite and `≥ 0`.
+//!   `−0` counts as 0.
+//! - A non-unit `n` or `v`: a precondition, checked by `debug_assert!` in
+//!   the one-sample methods (`sample`, `pdf`), never in
+//!   [`SampleBrdf::sample_batch`]; otherwise unspecified directions and
+//!   densities, with the same guarantee. The inverse maps check nothing
+//!   and return `None` or a point of `[0, 1)²` for any input.
+//!
 //! | sampler | axis | polar cosine from `u₁` | density `p(L)` where `N·L > 0` | `∫ p dω` |
 //! |---|---|---|---|---|
 //! | [`CosineLobe`] (Lambert) | `N` | `cos θ = √(1 − u₁)` | `(N·L)/π` | 1 |
@@ -166,7 +183,9 @@ fn is_f32<T: Real>() -> bool {
 /// **relative** accuracy.
 ///
 /// Domain: finite `u` with `|u| < 2^20` (`f32`) or `2^49` (`f64`); beyond,
-/// the result is unspecified (but finite for finite `u`). NaN gives NaN.
+/// the result is unspecified (any value, `±∞` and NaN included for huge
+/// `u`, where `4u` has no fraction left to round or overflows), never a
+/// panic. NaN gives NaN.
 ///
 /// Error: ≤ 2 ULP of the exact value (measured in `tests/sampling.rs`
 /// against a double-double reference, over `u ∈ [0, 1)` and beyond: at most
@@ -740,9 +759,11 @@ pub trait LobeSampler<V: Vector3> {
     /// A direction `L` from `u = [u₁, u₂] ∈ [0, 1)²` for the view `v`, with
     /// its density, or `None` (no sample: `L` or `V` not above the surface).
     ///
-    /// Preconditions: `n`, `v` unit (checked by `debug_assert!`), `u` in
-    /// `[0, 1)²` (outside, the result is unspecified; never a panic).
-    /// Error: see the [module docs](self#accuracy).
+    /// Preconditions: `n`, `v` unit (checked by `debug_assert!`; `v` only
+    /// by the lobes that use it), `u` in `[0, 1)²` (outside, the direction
+    /// is unspecified; never a panic). NaN in any of them: `None`. See the
+    /// [module docs](self#bad-input). Error: see the
+    /// [module docs](self#accuracy).
     ///
     /// ```
     /// use shading::sampling::{LobeSampler, PhongLobe};
@@ -757,8 +778,10 @@ pub trait LobeSampler<V: Vector3> {
     fn sample(&self, n: V, v: V, u: [V::Scalar; 2]) -> Option<LobeSample<V>>;
 
     /// The density (1/sr) with which [`sample`](Self::sample) returns `l`:
-    /// 0 where it never does. Preconditions: `n`, `l`, `v` unit. Error: a
-    /// few ULP plus `pow`'s (1 ULP), relative.
+    /// 0 where it never does for unit inputs, NaN for a NaN input it uses.
+    /// Preconditions: `n`, `l`, `v` unit (checked by `debug_assert!`; `v`
+    /// only by the lobes whose density depends on it); otherwise the value
+    /// is unspecified. Error: a few ULP plus `pow`'s (1 ULP), relative.
     ///
     /// ```
     /// use shading::sampling::{LobeSampler, PhongLobe};
@@ -776,6 +799,9 @@ pub trait LobeSampler<V: Vector3> {
     /// The `u ∈ [0, 1)²` that [`sample`](Self::sample) maps to `l`, or
     /// `None` where no `u` does (`l` outside the lobe's support). At the
     /// lobe's pole every `u₂` maps to the same `l`; `0` is returned.
+    ///
+    /// Checks nothing and never panics: for any input (NaN: `None`) the
+    /// result is `None` or a point of `[0, 1)²`.
     ///
     /// Conditioning: `u₁ = 1 − c^(m+1)` moves by `(m+1)(1 − u₁)/c·δ` for a
     /// change `δ` of the polar cosine `c` (`m = 1`, `n`, `n + 1` for the
@@ -802,8 +828,9 @@ pub trait LobeSampler<V: Vector3> {
 /// of Lambert's BRDF: `cos θ = √(1 − u₁)`, `sin θ = √u₁`, `φ = 2πu₂`,
 /// density `p(L) = (N·L)/π`, `∫ p dω = 1`.
 ///
-/// `V` is ignored. `u₁ ∈ [0, 1)` gives `cos θ ≥ 2^−12` (`f32`) or `2^−26.5`
-/// (`f64`), so a sample is always returned. The inverse is
+/// `V` is ignored (and not checked: a bad `V` changes nothing).
+/// `u₁ ∈ [0, 1)` gives `cos θ ≥ 2^−12` (`f32`) or `2^−26.5` (`f64`), so a
+/// sample is always returned for a unit `n`. The inverse is
 /// `u₁ = sin²θ`, `u₂ = φ/2π`.
 ///
 /// ```
@@ -1162,7 +1189,8 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
     /// sample (see the [trait docs](SampleBrdf)).
     ///
     /// Preconditions: `n`, `v` unit (checked by `debug_assert!`), `u` in
-    /// `[0, 1)²` (outside, unspecified; never a panic). Error: see the
+    /// `[0, 1)²` (outside, unspecified; never a panic). NaN in any of them:
+    /// `None`; see the [module docs](self#bad-input). Error: see the
     /// [module docs](self#accuracy).
     ///
     /// ```
@@ -1206,8 +1234,11 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
 
     /// The mixture density (1/sr) with which [`sample`](Self::sample)
     /// returns `l`: `(1 − p_s)·(N·L)/π + p_s·p_specular(L)`, 0 unless
-    /// `N·L > 0` and `N·V > 0`. Preconditions: `n`, `v`, `l` unit. Error: a
-    /// few ULP plus `pow`'s (1 ULP), relative.
+    /// `N·L > 0` and `N·V > 0`. Preconditions: `n`, `v`, `l` unit (checked
+    /// by `debug_assert!`; otherwise unspecified). NaN in `n` or `l` gives
+    /// NaN, and in `v` wherever the density depends on `V` (Lambert's
+    /// `(N·L)/π` does not, but for its support). Error: a few ULP plus
+    /// `pow`'s (1 ULP), relative.
     ///
     /// ```
     /// use shading::sampling::SampleBrdf;
@@ -1233,7 +1264,9 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
     ///
     /// `u₁` is the lobe's inverse mapped into the lobe's part of `[0, 1)`
     /// (`[0, p_s)` specular, `[p_s, 1)` diffuse); conditioning as
-    /// [`LobeSampler::invert`], with the rescaling's few ULP on top.
+    /// [`LobeSampler::invert`], with the rescaling's few ULP on top. Bad
+    /// input as [`LobeSampler::invert`]: nothing checked, `None` or a point
+    /// of `[0, 1)²`.
     ///
     /// ```
     /// use shading::sampling::{Lobe, SampleBrdf};
@@ -1290,7 +1323,11 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
     /// in density and weight.
     ///
     /// Preconditions as [`sample`](Self::sample): per-sample normals and
-    /// view directions unit (not checked in batches), `u` in `[0, 1)`.
+    /// view directions unit (not checked in batches), `u` in `[0, 1)`. Each
+    /// sample's outcome is the scalar one (see the
+    /// [module docs](self#bad-input)), a bad sample changing only its own
+    /// outputs; no sample is all zeros. An empty batch is `Ok`; the slices
+    /// may start at any offset, with the same results bit for bit.
     ///
     /// # Errors
     /// [`Error::LengthMismatch`] naming `y`, `z`, `pdf`, `weight`, `u1`,

@@ -26,6 +26,11 @@
 //! `debug_assert!`, a file is checked always (`| |L|² − 1 | ≤ 10⁻³`, the
 //! assertion's tolerance), and a failure is an
 //! [`Error::InvalidParameter`] naming `direction` with its length.
+//!
+//! Bad input is the constructors' (see the [crate docs](crate#bad-input)):
+//! the error message names the parameter. JSON has no NaN or `±∞`; a
+//! number beyond the scalar type's range reads as `±∞` and is rejected as
+//! such.
 
 use serde::de::Error as _;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};

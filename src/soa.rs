@@ -16,6 +16,10 @@ use crate::vector::Vector3;
 /// your own SIMD loops. Operations are lane by lane with the same
 /// conventions and error bounds as the scalar helpers.
 ///
+/// Bad input: nothing is checked (no unit assertions, unlike the scalar
+/// helpers); every method is its formula in IEEE arithmetic, lane by lane,
+/// so NaN propagates to the lanes it is in and no other.
+///
 /// ```
 /// use shading::wide::{F32x4, Vec3x4};
 /// use shading::Vec3;
@@ -65,7 +69,9 @@ impl<L: Lane> SoaVec3<L> {
         self.dot(self)
     }
 
-    /// `self / |self|` per lane (NaN for zero vectors).
+    /// `self / |self|` per lane, as `self·(1/|self|)`: NaN for zero and
+    /// non-finite vectors, zeros where `|self|²` overflows (as
+    /// [`Vector3::normalize_or_nan`]).
     #[inline(always)]
     #[must_use]
     pub fn normalize(self) -> Self {
@@ -81,7 +87,8 @@ impl<L: Lane> SoaVec3<L> {
     }
 
     /// The paper's reflection per lane, `R = 2(N·L)N − L` with `self = L`
-    /// (see [`crate::reflect`]). Precondition: `n` unit.
+    /// (see [`crate::reflect`]). Precondition: `n` unit (not checked: the
+    /// formula with the given `n`).
     #[inline(always)]
     #[must_use]
     pub fn reflect(self, n: Self) -> Self {

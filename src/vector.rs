@@ -29,6 +29,13 @@ mod sealed {
 /// A 3-component glam vector: [`Vec3`], [`Vec3A`] or [`DVec3`].
 ///
 /// Sealed; the methods forward to glam's own.
+///
+/// # Bad input
+/// Every method is IEEE arithmetic on the components, checks nothing and
+/// never panics: NaN and `±∞` propagate (`0·∞` is NaN).
+/// [`normalize_or_nan`](Self::normalize_or_nan) and
+/// [`orthonormal_pair`](Self::orthonormal_pair) say what they do with
+/// zero and non-unit vectors.
 pub trait Vector3:
     sealed::Sealed
     + Copy
@@ -61,12 +68,16 @@ pub trait Vector3:
     /// The Euclidean length.
     #[must_use]
     fn length(self) -> Self::Scalar;
-    /// `self / |self|`; NaN components for a zero or non-finite vector (glam's `normalize`
-    /// without its debug assertion).
+    /// `self / |self|`, computed as `self·(1/|self|)` (glam's `normalize`
+    /// without its debug assertion): NaN components for a zero or
+    /// non-finite vector, and for one so short that `|self|²` underflows
+    /// to 0; zeros for one so long that `|self|²` overflows (`|self|`
+    /// beyond about `1.8·10¹⁹` in `f32`).
     #[must_use]
     fn normalize_or_nan(self) -> Self;
     /// Two unit vectors that with `self` form a right-handed orthonormal basis
-    /// (glam's `any_orthonormal_pair`, Duff et al. 2017). Precondition: `self` is unit.
+    /// (glam's `any_orthonormal_pair`, Duff et al. 2017). Precondition: `self` is unit
+    /// (not checked: otherwise the pair is unspecified); NaN gives NaN.
     #[must_use]
     fn orthonormal_pair(self) -> (Self, Self);
 }
@@ -120,6 +131,11 @@ impl_vector3!(DVec3, f64);
 /// and `|R| = |L|`. Error: each component within 2 ULP of `|L|` plus the
 /// rounding of `N·L` (a few ULP of `|L|`).
 ///
+/// # Bad input
+/// The formula in IEEE arithmetic, for any `l` and (in release builds)
+/// any `n`: NaN components give NaN, infinite ones NaN or `±∞`
+/// (`0·∞`, `∞ − ∞`). See the [crate docs](crate#bad-input).
+///
 /// ```
 /// use shading::{reflect, Vec3};
 /// let n = Vec3::Z;
@@ -140,7 +156,8 @@ pub fn reflect<V: Vector3>(l: V, n: V) -> V {
 /// normal: `I − 2(N·I)N`, GLSL's `reflect(I, N)` and glam's `I.reflect(N)`.
 ///
 /// `reflect_incident(-l, n) == reflect(l, n)`. Precondition: `n` is unit
-/// (checked by `debug_assert!`). Error as [`reflect`].
+/// (checked by `debug_assert!`). Error as [`reflect`]; bad input as
+/// [`reflect`] (any `incident`).
 ///
 /// ```
 /// use shading::{reflect_incident, Vec3};
@@ -162,6 +179,11 @@ pub fn reflect_incident<V: Vector3>(incident: V, n: V) -> V {
 /// `L = −V` the bisector is undefined and the result is NaN; the Blinn-Phong
 /// models handle that case themselves (no highlight). Error: within 3 ULP
 /// per component.
+///
+/// # Bad input
+/// NaN components give NaN. Non-unit inputs (in release builds) give
+/// [`Vector3::normalize_or_nan`] of `l + v`: NaN for a zero or non-finite
+/// sum, zeros where its squared length overflows.
 ///
 /// ```
 /// use shading::{half_vector, Vec3};

@@ -344,6 +344,14 @@ fn push_pieces(breaks: &mut [f64; 12], count: &mut usize, a: f64, b: f64) {
 /// NaN `value` and `error` with `converged = false`. Never panics in
 /// release builds.
 ///
+/// Bad input: NaN in `n` or `v` gives that NaN integrand. A non-unit `n`
+/// or `v` fails the BRDF's debug assertion; in release builds the result
+/// is unspecified. A NaN tolerance stops at the starting grid with
+/// `converged = false`; a tolerance `≤ 0` (or `−∞`, or below the rounding
+/// allowance) can never be met: the budget runs out and `converged` is
+/// `false`; `+∞` accepts the starting grid. The value is the best estimate
+/// in each case.
+///
 /// Cost: `225·(#start + 2·#bisections)` BRDF evaluations, at most
 /// `450·MAX_REGIONS − 225·128 = 421 200`. For smooth lobes at `tolerance =
 /// 10⁻⁶` to `10⁻⁸`, 30 000 to 55 000 (about 1–2 ms) from `n = 0` to `10⁴`;
@@ -541,7 +549,9 @@ fn direction_at(frame: &Frame<DVec3>, z: f64, u: f64) -> DVec3 {
 /// For a BRDF written as a symmetric function of `N·L`, `N·V`, `L·V`, as the
 /// crate's are, expect exactly 0; `max_relative_difference` measures
 /// anything else in units of relative error (`f64::EPSILON = 2.2·10⁻¹⁶` per
-/// rounding). Precondition: `n` unit.
+/// rounding). Precondition: `n` unit (checked by `debug_assert!` in
+/// [`Frame::from_normal`]; otherwise, in release builds, unspecified). A
+/// NaN `n` gives a NaN `max_relative_difference`; `samples = 0` gives 0.
 ///
 /// ```
 /// use shading::verify::reciprocity;
@@ -630,6 +640,10 @@ pub struct EnergyReport {
 /// `V` is tilted from `N` towards the tangent of [`Frame::from_normal`]; for
 /// an isotropic BRDF the azimuth does not matter. Preconditions: `n` unit,
 /// `tolerance > 0`. Cost: `max(angles, 1)` albedo computations.
+///
+/// Bad input: a NaN `n` gives a NaN `max_albedo` and `conserves = false`;
+/// a non-unit one fails the debug assertion of [`Frame::from_normal`]
+/// (otherwise unspecified); `tolerance` as in [`directional_albedo`].
 ///
 /// ```
 /// use shading::verify::energy;

@@ -12,6 +12,13 @@
 //! [`SoaVec3`]s of them: dot, reflect, normalize, select, and every model
 //! through [`ShadingModel::terms_wide`](crate::ShadingModel::terms_wide).
 //!
+//! Bad input: everything is lane by lane and checks nothing, so a bad lane
+//! changes only its own results: IEEE arithmetic (NaN propagates), the
+//! [`Lane`] operations' documented special cases and "unspecified" values
+//! outside their domains (never a panic, except [`Lane::load`] and
+//! [`Lane::store`] on a slice shorter than the lanes), and the models'
+//! outcomes of the [crate docs](crate#bad-input).
+//!
 //! ```
 //! use shading::wide::Vec3x8;
 //! use shading::{Light, Phong, PowTier, ShadingModel, Vec3};
