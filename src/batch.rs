@@ -999,9 +999,10 @@ fn in_place<'b, T: Real>(directions: &Directions<'b, T>, end: usize) -> Option<C
 
 /// Samples `start..` in blocks: the layouts that need transposing, the
 /// padded last chunk, and streaming batches (with their aligned head).
-/// Out of line, so that its buffers and bookkeeping stay out of the
-/// in-place path's frame.
-#[inline(never)]
+/// Inlined into the backend's function like the rest of the driver: out of
+/// line it would lose the backend's target features, and the transposes of
+/// the array layouts ran half as fast.
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn shade_blocks<L, M, P, const TERMS: bool>(
     model: &M,
