@@ -2,7 +2,9 @@
 //! glam, and beside a floor kernel that moves the same bytes with trivial
 //! arithmetic. Criterion reports time per call; divide by the size (or read
 //! the elements/s throughput) for ns per sample. All groups of one size run
-//! in the same process, so their ratios are measured side by side.
+//! in the same process, so their ratios are measured side by side. The
+//! structure-of-arrays inputs and the outputs are 64-byte aligned (see
+//! `Aligned`), for the glam loop, the floor and the batches alike.
 //!
 //! `cargo bench --bench shading` (add `-- lambert/1Ki` to filter).
 
@@ -39,22 +41,63 @@ fn directions(count: usize, seed: u64) -> Vec<Vec3> {
         .collect()
 }
 
+/// `f32`s starting on a 64-byte boundary (a cache line, one AVX-512
+/// register), as a renderer's structure-of-arrays buffers usually are.
+/// `Vec<f32>` is only 16-byte aligned: then every 512-bit load, of the
+/// batch and of the floor alike, may split a cache line, and which arrays
+/// do depends on the allocator (`lambert/*/shading_soa_vec` shows it).
+struct Aligned {
+    storage: Vec<f32>,
+    start: usize,
+    len: usize,
+}
+
+impl Aligned {
+    fn new(values: impl ExactSizeIterator<Item = f32>) -> Self {
+        let len = values.len();
+        let mut storage = vec![0.0f32; len + 16];
+        let start = storage.as_ptr().align_offset(64);
+        for (slot, value) in storage[start..start + len].iter_mut().zip(values) {
+            *slot = value;
+        }
+        Self {
+            storage,
+            start,
+            len,
+        }
+    }
+    fn zeroed(len: usize) -> Self {
+        Self::new(std::iter::repeat_n(0.0, len))
+    }
+    fn as_slice(&self) -> &[f32] {
+        &self.storage[self.start..self.start + self.len]
+    }
+    fn as_mut_slice(&mut self) -> &mut [f32] {
+        &mut self.storage[self.start..self.start + self.len]
+    }
+}
+
 struct Soa {
-    x: Vec<f32>,
-    y: Vec<f32>,
-    z: Vec<f32>,
+    x: Aligned,
+    y: Aligned,
+    z: Aligned,
 }
 
 impl Soa {
     fn new(v: &[Vec3]) -> Self {
         Self {
-            x: v.iter().map(|v| v.x).collect(),
-            y: v.iter().map(|v| v.y).collect(),
-            z: v.iter().map(|v| v.z).collect(),
+            x: Aligned::new(v.iter().map(|v| v.x)),
+            y: Aligned::new(v.iter().map(|v| v.y)),
+            z: Aligned::new(v.iter().map(|v| v.z)),
         }
     }
     fn directions(&self) -> Directions<'_, f32> {
-        Directions::Soa(SoaSlices::new(&self.x, &self.y, &self.z).unwrap())
+        Directions::Soa(
+            SoaSlices::new(self.x.as_slice(), self.y.as_slice(), self.z.as_slice()).unwrap(),
+        )
+    }
+    fn components(&self) -> [&[f32]; 3] {
+        [self.x.as_slice(), self.y.as_slice(), self.z.as_slice()]
     }
 }
 
@@ -123,7 +166,8 @@ fn lambert(c: &mut Criterion) {
     for (name, size) in SIZES {
         let normals = directions(size, 1);
         let soa = Soa::new(&normals);
-        let mut out = vec![0.0f32; size];
+        let mut out = Aligned::zeroed(size);
+        let out = out.as_mut_slice();
         let mut group = c.benchmark_group(format!("lambert/{name}"));
         group.throughput(Throughput::Elements(size as u64));
         if size > 1 << 20 {
@@ -135,13 +179,13 @@ fn lambert(c: &mut Criterion) {
                 for (o, n) in out.iter_mut().zip(&normals) {
                     *o = 0.1 + 0.8 * n.dot(l).max(0.0);
                 }
-                black_box(&mut out);
+                black_box(&mut *out);
             })
         });
         group.bench_function("floor", |b| {
             b.iter(|| {
-                floor::run([&soa.x, &soa.y, &soa.z], &mut out);
-                black_box(&mut out);
+                floor::run(soa.components(), out);
+                black_box(&mut *out);
             })
         });
         let n = soa.directions();
@@ -155,11 +199,34 @@ fn lambert(c: &mut Criterion) {
                         &n,
                         &view,
                         &BatchLights::uniform(&lights),
-                        &mut out,
+                        out,
                         BatchOptions::default(),
                     )
                     .unwrap();
-                black_box(&mut out);
+                black_box(&mut *out);
+            })
+        });
+        // The same call on plain `Vec`s: alignment as the allocator gives it.
+        let (vec_x, vec_y, vec_z): (Vec<f32>, Vec<f32>, Vec<f32>) = (
+            normals.iter().map(|v| v.x).collect(),
+            normals.iter().map(|v| v.y).collect(),
+            normals.iter().map(|v| v.z).collect(),
+        );
+        let mut vec_out = vec![0.0f32; size];
+        let vec_n = Directions::Soa(SoaSlices::new(&vec_x, &vec_y, &vec_z).unwrap());
+        group.bench_function("shading_soa_vec", |b| {
+            b.iter(|| {
+                lambert
+                    .intensity_batch(
+                        0.1,
+                        &vec_n,
+                        &view,
+                        &BatchLights::uniform(&lights),
+                        &mut vec_out,
+                        BatchOptions::default(),
+                    )
+                    .unwrap();
+                black_box(&mut vec_out);
             })
         });
         group.bench_function("shading_aos", |b| {
@@ -170,11 +237,11 @@ fn lambert(c: &mut Criterion) {
                         &aos,
                         &view,
                         &BatchLights::uniform(&lights),
-                        &mut out,
+                        out,
                         BatchOptions::default(),
                     )
                     .unwrap();
-                black_box(&mut out);
+                black_box(&mut *out);
             })
         });
         group.finish();
@@ -191,7 +258,8 @@ fn phong(c: &mut Criterion) {
         let normals = directions(size, 1);
         let views = directions(size, 2);
         let (soa_n, soa_v) = (Soa::new(&normals), Soa::new(&views));
-        let mut out = vec![0.0f32; size];
+        let mut out = Aligned::zeroed(size);
+        let out = out.as_mut_slice();
         let mut group = c.benchmark_group(format!("phong/{name}"));
         group.throughput(Throughput::Elements(size as u64));
         if size > 1 << 20 {
@@ -210,23 +278,14 @@ fn phong(c: &mut Criterion) {
                     };
                     *o = 0.1 + 0.6 * n_dot_l.max(0.0) + specular;
                 }
-                black_box(&mut out);
+                black_box(&mut *out);
             })
         });
         group.bench_function("floor", |b| {
             b.iter(|| {
-                floor::run(
-                    [
-                        &soa_n.x[..],
-                        &soa_n.y,
-                        &soa_n.z,
-                        &soa_v.x,
-                        &soa_v.y,
-                        &soa_v.z,
-                    ],
-                    &mut out,
-                );
-                black_box(&mut out);
+                let ([nx, ny, nz], [vx, vy, vz]) = (soa_n.components(), soa_v.components());
+                floor::run([nx, ny, nz, vx, vy, vz], out);
+                black_box(&mut *out);
             })
         });
         let (n, v) = (soa_n.directions(), soa_v.directions());
@@ -261,8 +320,8 @@ fn phong(c: &mut Criterion) {
         for (case, run) in cases {
             group.bench_function(BenchmarkId::new(case, Backend::active()), |b| {
                 b.iter(|| {
-                    run(&mut out);
-                    black_box(&mut out);
+                    run(out);
+                    black_box(&mut *out);
                 })
             });
         }
