@@ -402,6 +402,53 @@ fn vector_helpers<T: TestReal>(t: &mut Table) {
             move || scalars([vec::<T>(a).length().to_f64()]),
         );
     }
+    // Cosines: the dot products as given, unchecked; from_dots uses the
+    // identities N·L + N·V and 2 + 2 L·V.
+    for (row, n) in vector_rows::<T>(&N_ARG) {
+        let c = cos_vectors::<T>(round3::<T>(n), round3::<T>(L), round3::<T>(V));
+        let expect = classify_all([c.nl, c.nv, c.lv, c.nh_sum, c.h2]);
+        t.add(
+            &typed::<T>("Cosines::from_vectors(n)"),
+            row,
+            expect,
+            move || {
+                let c = shading::Cosines::from_vectors(vec::<T>(n), vec::<T>(L), vec::<T>(V));
+                scalars(
+                    [
+                        c.n_dot_l,
+                        c.n_dot_v,
+                        c.l_dot_v,
+                        c.n_dot_half_sum,
+                        c.half_sum_len2,
+                    ]
+                    .map(|x| x.to_f64()),
+                )
+            },
+        );
+    }
+    for (row, x) in scalar_rows::<T>(-1.0, -1.0 - T::EPSILON.to_f64()) {
+        let c = cos_dots::<T>(r::<T>(0.8), r::<T>(0.8), r::<T>(x));
+        let expect = classify_all([c.nl, c.nv, c.lv, c.nh_sum, c.h2]);
+        t.add(
+            &typed::<T>("Cosines::from_dots(l_dot_v)"),
+            row,
+            expect,
+            move || {
+                let c =
+                    shading::Cosines::from_dots(T::from_f64(0.8), T::from_f64(0.8), T::from_f64(x));
+                scalars(
+                    [
+                        c.n_dot_l,
+                        c.n_dot_v,
+                        c.l_dot_v,
+                        c.n_dot_half_sum,
+                        c.half_sum_len2,
+                    ]
+                    .map(|x| x.to_f64()),
+                )
+            },
+        );
+    }
     // orthonormal_pair: precondition unit (not checked); NaN gives NaN.
     for (row, n) in vector_rows::<T>(&N_ARG) {
         let expect = match row {
@@ -1687,36 +1734,47 @@ where
             Observed::Gave(vec![Item::B(ok)])
         },
     );
-    t.add(&col("store"), Row::Empty, Expect::Panics, move || {
-        splat(1.0).store(&mut []);
-        Observed::Gave(vec![])
-    });
-    t.add(&col("store"), Row::Unequal, Expect::Panics, move || {
-        let mut short = vec![<S<L> as Real>::ONE; lanes - 1];
-        splat(1.0).store(&mut short);
-        Observed::Gave(vec![])
-    });
-    t.add(
-        &col("store"),
-        Row::Offsets,
-        Expect::one(Check::Flag(true)),
-        move || {
-            let ok = (0..count).all(|k| {
-                let mut buf = sentinels::<S<L>>(count + lanes + 1);
-                lanes_from::<L>(&(0..lanes).map(|i| i as f64).collect::<Vec<_>>())
-                    .store(&mut buf[k..k + lanes]);
-                let (before, rest) = buf.split_at(k);
-                let (stored, after) = rest.split_at(lanes);
-                untouched(before)
-                    && untouched(after)
-                    && stored
-                        .iter()
-                        .enumerate()
-                        .all(|(i, s)| s.to_f64() == i as f64)
-            });
-            Observed::Gave(vec![Item::B(ok)])
-        },
-    );
+    // store_stream is store with a hint: the same precondition.
+    for (method, streaming) in [("store", false), ("store_stream", true)] {
+        let store = move |x: L, out: &mut [S<L>]| {
+            if streaming {
+                x.store_stream(out);
+                L::stream_fence();
+            } else {
+                x.store(out);
+            }
+        };
+        t.add(&col(method), Row::Empty, Expect::Panics, move || {
+            store(splat(1.0), &mut []);
+            Observed::Gave(vec![])
+        });
+        t.add(&col(method), Row::Unequal, Expect::Panics, move || {
+            let mut short = vec![<S<L> as Real>::ONE; lanes - 1];
+            store(splat(1.0), &mut short);
+            Observed::Gave(vec![])
+        });
+        t.add(
+            &col(method),
+            Row::Offsets,
+            Expect::one(Check::Flag(true)),
+            move || {
+                let ok = (0..count).all(|k| {
+                    let mut buf = sentinels::<S<L>>(count + lanes + 1);
+                    let values: L = lanes_from(&(0..lanes).map(|i| i as f64).collect::<Vec<_>>());
+                    store(values, &mut buf[k..k + lanes]);
+                    let (before, rest) = buf.split_at(k);
+                    let (stored, after) = rest.split_at(lanes);
+                    untouched(before)
+                        && untouched(after)
+                        && stored
+                            .iter()
+                            .enumerate()
+                            .all(|(i, s)| s.to_f64() == i as f64)
+                });
+                Observed::Gave(vec![Item::B(ok)])
+            },
+        );
+    }
     // prefetch: never faults, never reads; any offset, also past the end.
     for (row, offset, len) in [
         (Row::Empty, 0, 0),
