@@ -925,7 +925,7 @@ where
     let chunks = end / L::LANES;
     macro_rules! inner {
         ($view:expr, $lights:expr) => {
-            InnerLoop::run(ShadeChunks::<L, M, P, _, _, TERMS> {
+            L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
                 model,
                 pow,
                 ambient,

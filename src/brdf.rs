@@ -194,8 +194,10 @@ fn apply_energy_policy<T: Real>(
         _ => {
             // Compute the factor in f64 and round it down until the f32/f64
             // sum is ≤ 1: scaling must never leave a BRDF that gains energy.
+            // A finite gain converges in a few steps; the bound on the steps
+            // is a safety net (a non-finite gain is rejected by the callers).
             let mut scale = 1.0 / (k_d.to_f64() + gain.to_f64() * k_s.to_f64());
-            loop {
+            for _ in 0..64 {
                 let (d, s) = (
                     T::from_f64(k_d.to_f64() * scale),
                     T::from_f64(k_s.to_f64() * scale),
@@ -205,6 +207,11 @@ fn apply_energy_policy<T: Real>(
                 }
                 scale *= 1.0 - 1e-7;
             }
+            Err(Error::EnergyGain {
+                k_d: k_d.to_f64(),
+                k_s: k_s.to_f64(),
+                albedo: albedo.to_f64(),
+            })
         }
     }
 }
@@ -441,8 +448,10 @@ pub struct BlinnPhongBrdf<T: Real = f32> {
 fn blinn_phong_constants(exponent: f64, normalization: BlinnPhongNormalization) -> (f64, f64) {
     use core::f64::consts::PI;
     let n = exponent;
-    // 2^(-n/2) underflows harmlessly to 0 for large n.
-    let exact = (n + 2.0) * (n + 4.0) / (8.0 * PI * (<f64 as Real>::exp2(-n / 2.0) + n));
+    // 2^(-n/2) underflows harmlessly to 0 for large n. Two quotients, not
+    // (n+2)(n+4)/(…): the product overflowed for n above ~1.3e154 (found by
+    // fuzzing), and each quotient stays finite up to f64::MAX.
+    let exact = (n + 2.0) / (8.0 * PI) * ((n + 4.0) / (<f64 as Real>::exp2(-n / 2.0) + n));
     match normalization {
         BlinnPhongNormalization::Exact => (exact, 1.0),
         BlinnPhongNormalization::Popular => {
@@ -488,6 +497,16 @@ impl<T: Real> BlinnPhongBrdf<T> {
         let exponent = non_negative("exponent", exponent)?;
         let (norm, gain) = blinn_phong_constants(exponent.to_f64(), normalization);
         let gain = T::from_f64(gain);
+        if !gain.is_finite() {
+            // Not reached for finite exponents (the constants are arranged
+            // not to overflow); kept so that no gain can ever make Rescale
+            // loop on a NaN sum, as an overflowing one once did.
+            return Err(Error::InvalidParameter {
+                name: "exponent",
+                value: exponent.to_f64(),
+                requirement: "small enough that the normalization stays finite",
+            });
+        }
         let (k_d, k_s) = apply_energy_policy(k_d, k_s, gain, policy)?;
         Ok(Self {
             k_d,

@@ -380,7 +380,7 @@ impl<L: Lane> Lane for Pair<L> {
     #[inline(always)]
     fn prefetch(values: &[Self::Scalar], offset: usize) {
         L::prefetch(values, offset);
-        L::prefetch(values, offset + L::LANES);
+        L::prefetch(values, offset.wrapping_add(L::LANES));
     }
     #[inline(always)]
     fn mul_add(a: Self, b: Self, c: Self) -> Self {

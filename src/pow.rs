@@ -66,7 +66,7 @@
 //! - results below `2^−126` (`f32`) / `2^−1022` (`f64`), which would be
 //!   subnormal, are `+0`, computed without a slow path; subnormal `x` is
 //!   handled exactly (pre-scaled);
-//! - NaN gives NaN; `+∞` gives `+∞`.
+//! - NaN gives NaN, a NaN exponent too; `+∞` gives `+∞`.
 //!
 //! Outside the domain (`x > 1` from non-unit inputs) the same formula runs,
 //! with `y = α·log2 x > 0`: the accurate tier stays within 1 ULP up to the
@@ -346,6 +346,9 @@ fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar) -> L {
 /// Fast tier, `f32` lanes. See the [module docs](self).
 #[inline(always)]
 pub(crate) fn fast_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
+    if alpha.is_nan() {
+        return L::splat(alpha);
+    }
     if alpha == 0.0 {
         return L::splat(1.0);
     }
@@ -355,6 +358,9 @@ pub(crate) fn fast_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
 /// Accurate tier, `f32` lanes: the algorithm in `f64`, rounded once.
 #[inline(always)]
 pub(crate) fn accurate_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
+    if alpha.is_nan() {
+        return L::splat(alpha);
+    }
     if alpha == 0.0 {
         return L::splat(1.0);
     }
@@ -385,6 +391,9 @@ impl<W: Lane<Scalar = f64>> WideFn<W> for AccurateInF64 {
 /// Fast tier, `f64` lanes: the accurate polynomials in `f64`.
 #[inline(always)]
 pub(crate) fn fast_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64) -> L {
+    if alpha.is_nan() {
+        return L::splat(alpha);
+    }
     if alpha == 0.0 {
         return L::splat(1.0);
     }

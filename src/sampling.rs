@@ -697,6 +697,9 @@ fn lobe_sample<V: Vector3>(
 fn lobe_pdf<V: Vector3>(mx: &Mixture<V::Scalar>, n: V, v: V, l: V, view_check: bool) -> V::Scalar {
     debug_assert_unit(n, "n");
     debug_assert_unit(l, "l");
+    if view_check {
+        debug_assert_unit(v, "v");
+    }
     pdf_lanes(mx, soa(n).cosines(soa(l), soa(v)), LibmPow, view_check)
 }
 
