@@ -11,6 +11,16 @@
 //! them. The `params` target's deserialization part needs the `serde`
 //! feature (`cargo test --all-features --test fuzz_regressions`).
 
+// The harness compares with negated partial orders on purpose (a NaN must
+// fail the check), and indexes parallel buffers by sample; the other two
+// are style lints on test-only code.
+#![allow(
+    clippy::neg_cmp_op_on_partial_ord,
+    clippy::nonminimal_bool,
+    clippy::needless_range_loop,
+    clippy::type_complexity
+)]
+
 mod simd_common;
 
 #[path = "../fuzz/harness/bytes.rs"]

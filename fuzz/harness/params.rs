@@ -374,41 +374,19 @@ fn modified_phong_brdf<T: Float>(b: &mut Bytes) -> Result<(), String> {
     Ok(())
 }
 
-/// A known crate bug, expected as it is until fixed: for `f64` exponents
-/// above about 1.3e154, `(n+2)(n+4)` in the Blinn-Phong normalization
-/// (`blinn_phong_constants` in src/brdf.rs) overflows, so the exact
-/// normalization's lobe constant is `+∞` (NaN above about 7e306, where
-/// `8π·n` overflows too, or where `k_s = 0`) and the popular one's gain
-/// `popular/exact` is 0 (NaN), so its energy bound is `k_d` alone.
-/// `Ok(true)` while that holds (the caller then skips its checks), an
-/// error once it does not (then this function should go).
-pub fn huge_exponent_known_issue<T: Float>(b: &BlinnPhongBrdf<T>) -> Result<bool, String> {
-    if T::SINGLE || !(b.exponent().to_f64() > 1.3e154) {
-        return Ok(false);
-    }
-    let broken = match b.normalization() {
-        BlinnPhongNormalization::Exact => !b.eval_cosines(T::ONE, T::ONE, T::ONE).is_finite(),
-        BlinnPhongNormalization::Popular => !(b.albedo_bound() > b.k_d()),
-    };
-    if b.k_s() > T::ZERO && !broken {
-        return Err(format!(
-            "BlinnPhongBrdf {b:?} with exponent {:e} no longer overflows: the known issue \
-             is fixed, remove huge_exponent_known_issue",
-            b.exponent().to_f64()
-        ));
-    }
-    Ok(true)
+/// Formerly a known crate bug: for `f64` exponents above about 1.3e154,
+/// `(n+2)(n+4)` in the Blinn-Phong normalization overflowed. Fixed in
+/// src/brdf.rs (two quotients instead of the product); the regression
+/// inputs stay in fuzz/regressions/params, and no exemption remains.
+pub fn huge_exponent_known_issue<T: Float>(_b: &BlinnPhongBrdf<T>) -> Result<bool, String> {
+    Ok(false)
 }
 
-/// A known crate bug, avoided until fixed: with the popular
-/// normalization an `f64` exponent above about 7e306 makes the gain NaN,
-/// and `EnergyPolicy::Rescale` then never returns (`apply_energy_policy`
-/// in src/brdf.rs shrinks a NaN scale until the sum is ≤ 1).
-pub fn rescale_hangs<T: Float>(norm: BlinnPhongNormalization, p: EnergyPolicy, e: f64) -> bool {
-    !T::SINGLE
-        && norm == BlinnPhongNormalization::Popular
-        && p == EnergyPolicy::Rescale
-        && !(e <= 1e306)
+/// Formerly a known crate bug: a NaN gain made `EnergyPolicy::Rescale`
+/// loop forever. Fixed in src/brdf.rs (finite gains for every finite
+/// exponent, a bounded loop, and an error for a non-finite gain).
+pub fn rescale_hangs<T: Float>(_norm: BlinnPhongNormalization, _p: EnergyPolicy, _e: f64) -> bool {
+    false
 }
 
 fn blinn_phong_brdf<T: Float>(b: &mut Bytes) -> Result<(), String> {
