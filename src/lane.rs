@@ -115,12 +115,14 @@ pub trait Lane:
 
     /// `(e, m)` with `self = m·2^e` exactly, `e` integral and `m ∈ [√½, √2]`:
     /// `e = floor(log2(x·√2))` with `x·√2` rounded, so `m` may pass either
-    /// end by an ULP. For positive finite `self`, subnormals included;
-    /// unspecified for 0, ∞ and NaN.
+    /// end by an ULP. For positive finite `self`, subnormals and the top
+    /// binade included; unspecified for 0, ∞ and NaN.
     ///
-    /// The default builds it from [`exponent_mantissa`](Self::exponent_mantissa)
-    /// (subnormals pre-scaled); AVX-512 has it in three instructions. Both
-    /// give the same bits.
+    /// Decided on the mantissa (`m ≥ Real::CENTRED_SPLIT` is halved),
+    /// which gives the bits of the rounded product without forming it: no
+    /// overflow for `self ≥ MAX/√2`. The default builds it from
+    /// [`exponent_mantissa`](Self::exponent_mantissa) (subnormals
+    /// pre-scaled); AVX-512 from `getexp`/`getmant`. Both give the same bits.
     #[must_use]
     #[inline(always)]
     fn frexp_centered(self) -> (Self, Self) {
@@ -128,13 +130,10 @@ pub trait Lane:
         let shift = Self::splat(<Self::Scalar as Real>::SUBNORMAL_SCALE_LOG2);
         let tiny = self.lt(Self::splat(<Self::Scalar as Real>::MIN_POSITIVE));
         let x = Self::select(tiny, self * one.scale_pow2(shift), self);
-        let (e_low, m) = x.exponent_mantissa();
-        let (e, _) = (x * Self::splat(<Self::Scalar as Real>::SQRT_2)).exponent_mantissa();
-        let m = Self::select(
-            e_low.lt(e),
-            m * Self::splat(<Self::Scalar as Real>::HALF),
-            m,
-        );
+        let (e, m) = x.exponent_mantissa();
+        let upper = Self::splat(<Self::Scalar as Real>::CENTRED_SPLIT).le(m);
+        let m = Self::select(upper, m * Self::splat(<Self::Scalar as Real>::HALF), m);
+        let e = Self::select(upper, e + one, e);
         (Self::select(tiny, e - shift, e), m)
     }
 

@@ -83,6 +83,12 @@ pub trait Real:
     /// normal range (24 for `f32`, 54 for `f64`).
     #[doc(hidden)]
     const SUBNORMAL_SCALE_LOG2: Self;
+    /// The least mantissa `m ∈ [1, 2)` whose product with `√2` (both
+    /// rounded to `Self`) rounds to 2: [`Lane::frexp_centered`] halves the
+    /// mantissas from here on, which is `e = floor(log2(x·√2))` decided
+    /// without forming `x·√2` (that overflows in the top binade).
+    #[doc(hidden)]
+    const CENTRED_SPLIT: Self;
     /// The machine epsilon (`2^-23` for `f32`, `2^-52` for `f64`).
     const EPSILON: Self;
 
@@ -123,7 +129,7 @@ pub trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ident, $vec:ty, $veca:ty, $libm_suffix:ident) => {
+    ($t:ident, $vec:ty, $veca:ty, $libm_suffix:ident, $centred_split:expr) => {
         impl Real for $t {
             type Vec3 = $vec;
             type Vec3A = $veca;
@@ -140,6 +146,7 @@ macro_rules! impl_real {
             const MIN_POSITIVE: Self = $t::MIN_POSITIVE;
             const INFINITY: Self = $t::INFINITY;
             const MAX_EXP_POW2: Self = ($t::MAX_EXP - 1) as $t;
+            const CENTRED_SPLIT: Self = $centred_split;
 
             #[inline(always)]
             fn pow_accurate_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L {
@@ -233,5 +240,13 @@ macro_rules! impl_real {
     (@libm d, acos) => { libm::acos };
 }
 
-impl_real!(f32, glam::Vec3, glam::Vec3A, f);
-impl_real!(f64, glam::DVec3, glam::DVec3, d);
+// The splits: next above `f32`'s `√2`, next below `f64`'s (tests/pow.rs
+// checks both against their definition).
+impl_real!(f32, glam::Vec3, glam::Vec3A, f, f32::from_bits(0x3fb5_04f4));
+impl_real!(
+    f64,
+    glam::DVec3,
+    glam::DVec3,
+    d,
+    f64::from_bits(0x3ff6_a09e_667f_3bcc)
+);

@@ -436,6 +436,84 @@ fn overflow_beyond_y_127_is_infinite_as_documented() {
     );
 }
 
+/// Bases in the top binade (`x ≥ MAX/√2`, where `x·√2` overflows) with
+/// small exponents, whose results are finite: every portable route within
+/// its tier. (The batch probe cannot reach these bases, its `2x`
+/// overflows; the AVX-512 lanes, where fuzzing found `+∞` for `x^α ≈ 1`,
+/// are compared with the portable ones in `src/simd/avx512.rs`, and the
+/// fuzz input is replayed by `tests/fuzz_regressions.rs`.)
+#[test]
+fn top_binade_bases_with_small_exponents() {
+    let bases = [
+        f32::MAX,
+        f32::from_bits(f32::MAX.to_bits() - 1),
+        2f32.powi(127),
+        f32::from_bits((f32::MAX / core::f32::consts::SQRT_2).to_bits() + 1),
+        1.7e38,
+    ];
+    let portable = routes()
+        .into_iter()
+        .filter(|r| !matches!(r, Route::Batch(..)));
+    for route in portable {
+        let mut fails = Vec::new();
+        for alpha in [1.401_298_5e-45, 1e-3, 0.1, 0.5] {
+            fails.extend(check_all(route, &bases, alpha));
+        }
+        assert!(fails.is_empty(), "{}", fails.join("\n"));
+    }
+}
+
+/// `Real::CENTRED_SPLIT` (where `frexp_centered` halves the mantissa) is
+/// the least mantissa whose rounded product with `√2` reaches 2.
+#[test]
+fn centred_split_is_the_rounding_boundary_of_x_sqrt2() {
+    use shading::Real;
+    let split = <f32 as Real>::CENTRED_SPLIT;
+    let below = f32::from_bits(split.to_bits() - 1);
+    assert!(split * core::f32::consts::SQRT_2 >= 2.0);
+    assert!(below * core::f32::consts::SQRT_2 < 2.0);
+    let split = <f64 as Real>::CENTRED_SPLIT;
+    let below = f64::from_bits(split.to_bits() - 1);
+    assert!(split * core::f64::consts::SQRT_2 >= 2.0);
+    assert!(below * core::f64::consts::SQRT_2 < 2.0);
+}
+
+/// `frexp_centered` on the portable lanes against its definition, computed
+/// apart: `e = floor(log2(x·√2))` of the `f32`-rounded product, formed on
+/// `x` scaled by an exact power of two where it would be subnormal or
+/// overflow (the same rounding, scaled).
+#[test]
+fn frexp_centered_matches_its_definition() {
+    let mut rng = TestRng::new(7);
+    let mut xs: Vec<f32> = (0..20_000)
+        .map(|_| f32::from_bits(rng.below(0x7f80_0000) as u32))
+        .filter(|x| *x > 0.0)
+        .collect();
+    xs.extend([f32::MAX, f32::MIN_POSITIVE, f32::from_bits(1), 1.0, 0.5]);
+    for &x in &xs {
+        let scale: f32 = if x < f32::MIN_POSITIVE {
+            2f32.powi(25)
+        } else if x >= f32::MAX / 2.0 {
+            0.5
+        } else {
+            1.0
+        };
+        let product = f64::from((x * scale) * core::f32::consts::SQRT_2) / f64::from(scale);
+        let want_e = product.log2().floor();
+        let want_m = f64::from(x) / want_e.exp2();
+        let (e, m) = <F32x4 as Lane>::splat(x).frexp_centered();
+        let (mut es, mut ms) = ([0.0f32; 4], [0.0f32; 4]);
+        e.store(&mut es);
+        m.store(&mut ms);
+        assert_eq!(
+            (f64::from(es[0]), f64::from(ms[0])),
+            (want_e, want_m),
+            "{x:e} ({:#010x})",
+            x.to_bits()
+        );
+    }
+}
+
 // ===========================================================================
 // Integral exponents: repeated squaring
 // ===========================================================================

@@ -1012,14 +1012,11 @@ fn check_case<T: Float>(case: &Case, fault: Fault) -> Result<Summary, String> {
         {
             continue;
         }
-        let fma_pair = a == Some(Backend::Avx2Fma);
         for (which, sa, sb) in [
             (0, &ra.2.first, &rb.2.first),
             (1, &ra.2.second, &rb.2.second),
         ] {
-            let known =
-                |i: usize| fma_pair && i >= case.out_off && huge_input(case, i - case.out_off);
-            if let Some(i) = (0..sa.len()).find(|&i| !same_bits(sa[i], sb[i]) && !known(i)) {
+            if let Some(i) = (0..sa.len()).find(|&i| !same_bits(sa[i], sb[i])) {
                 fails.add(format!(
                     "[bitwise] {} vs {} output {which} slot {i}: {:e} ({:#x}) vs {:e} ({:#x}); {}",
                     a.map_or("dispatch", Backend::name),
@@ -1054,22 +1051,6 @@ fn check_case<T: Float>(case: &Case, fault: Fault) -> Result<Summary, String> {
 /// the gate the reference closes.
 fn infinite_input(case: &Case, i: usize) -> bool {
     case.samples[i].iter().flatten().any(|c| c.is_infinite())
-}
-
-/// A known crate bug, reported and left to the crate's owners: for inputs
-/// far outside the unit vectors' domain (components of magnitude ≥ 2^64,
-/// e.g. `V = (MAX, MAX, MAX)`) `Avx2Fma` and `Avx512` can differ, where
-/// the docs promise bit-for-bit equality (found: Phong terms, fast tier,
-/// `α = 0.5`, `k_s = 0`: AVX2 gives a specular term of 0, AVX-512 NaN, so
-/// one backend's `x^α` of the huge cosine is finite and the other's not).
-/// Their bitwise comparison skips such samples; both are still checked
-/// against the reference where it bounds them.
-fn huge_input(case: &Case, i: usize) -> bool {
-    case.samples.get(i).is_some_and(|s| {
-        s.iter()
-            .flatten()
-            .any(|c| c.abs() >= 18_446_744_073_709_551_616.0)
-    })
 }
 
 /// The scalar API on each sample whose vectors meet its preconditions,

@@ -19,6 +19,7 @@ use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
 use crate::lane::{sealed, InnerLoop, Lane, Pair, WideFn};
+use crate::real::Real;
 use crate::simd::Job;
 
 cpufeatures::new!(avx512f, "avx512f");
@@ -213,12 +214,14 @@ impl Lane for F32x16 {
     #[inline(always)]
     fn frexp_centered(self) -> (Self, Self) {
         avx512!({
-            // getexp is floor(log2) for subnormals too; scalef by −e is exact.
-            let e = _mm512_getexp_ps(_mm512_mul_ps(
-                self.0,
-                _mm512_set1_ps(core::f32::consts::SQRT_2),
-            ));
-            let m = _mm512_scalef_ps(self.0, _mm512_sub_ps(_mm512_setzero_ps(), e));
+            // getexp/getmant are exact for subnormals too; the split is
+            // decided on the mantissa, as the default's.
+            let e = _mm512_getexp_ps(self.0);
+            let m = _mm512_getmant_ps::<_MM_MANT_NORM_1_2, _MM_MANT_SIGN_SRC>(self.0);
+            let upper =
+                _mm512_cmp_ps_mask::<_CMP_GE_OQ>(m, _mm512_set1_ps(<f32 as Real>::CENTRED_SPLIT));
+            let m = _mm512_mask_mul_ps(m, upper, m, _mm512_set1_ps(0.5));
+            let e = _mm512_mask_add_ps(e, upper, e, _mm512_set1_ps(1.0));
             (Self(e), Self(m))
         })
     }
@@ -355,12 +358,14 @@ impl Lane for F64x8 {
     #[inline(always)]
     fn frexp_centered(self) -> (Self, Self) {
         avx512!({
-            // getexp is floor(log2) for subnormals too; scalef by −e is exact.
-            let e = _mm512_getexp_pd(_mm512_mul_pd(
-                self.0,
-                _mm512_set1_pd(core::f64::consts::SQRT_2),
-            ));
-            let m = _mm512_scalef_pd(self.0, _mm512_sub_pd(_mm512_setzero_pd(), e));
+            // getexp/getmant are exact for subnormals too; the split is
+            // decided on the mantissa, as the default's.
+            let e = _mm512_getexp_pd(self.0);
+            let m = _mm512_getmant_pd::<_MM_MANT_NORM_1_2, _MM_MANT_SIGN_SRC>(self.0);
+            let upper =
+                _mm512_cmp_pd_mask::<_CMP_GE_OQ>(m, _mm512_set1_pd(<f64 as Real>::CENTRED_SPLIT));
+            let m = _mm512_mask_mul_pd(m, upper, m, _mm512_set1_pd(0.5));
+            let e = _mm512_mask_add_pd(e, upper, e, _mm512_set1_pd(1.0));
             (Self(e), Self(m))
         })
     }
@@ -432,4 +437,76 @@ fn inner_f32x16<K: InnerLoop>(inner: K) {
 #[inline(never)]
 fn inner_f64x8<K: InnerLoop>(inner: K) {
     inner.run();
+}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::{available, F32x16, F64x8};
+    use crate::lane::Lane;
+
+    /// `frexp_centered` here (`getexp`/`getmant`) against the default's on
+    /// the scalar lanes, bit for bit: the top binade (where `x·√2`
+    /// overflows), both sides of the split, subnormals, and a spread of
+    /// every binade.
+    #[test]
+    fn frexp_centered_matches_the_portable_lanes() {
+        if !available() {
+            std::println!("skipped: this CPU has no AVX-512F");
+            return;
+        }
+        // SAFETY: AVX-512F was detected just above.
+        unsafe { compare_frexp() }
+    }
+
+    #[target_feature(enable = "avx512f")]
+    fn compare_frexp() {
+        let split = <f32 as crate::Real>::CENTRED_SPLIT.to_bits();
+        let mut bits: std::vec::Vec<u32> = (1..0x7f80_0000).step_by(4099).collect();
+        bits.extend(0x7f7f_0000..0x7f80_0000);
+        bits.extend(1..0x1000);
+        bits.extend(
+            (0..250).flat_map(|e| (split - 2..split + 2).map(move |b| b - 0x3f80_0000 + (e << 23))),
+        );
+        bits.resize(bits.len().next_multiple_of(16), 1);
+        for chunk in bits.chunks_exact(16) {
+            let x: std::vec::Vec<f32> = chunk.iter().map(|&b| f32::from_bits(b)).collect();
+            let (e, m) = F32x16::load(&x).frexp_centered();
+            let (mut es, mut ms) = ([0.0; 16], [0.0; 16]);
+            e.store(&mut es);
+            m.store(&mut ms);
+            for i in 0..16 {
+                let (want_e, want_m) = x[i].frexp_centered();
+                assert_eq!(
+                    (es[i].to_bits(), ms[i].to_bits()),
+                    (want_e.to_bits(), want_m.to_bits()),
+                    "{:e} ({:#010x})",
+                    x[i],
+                    chunk[i]
+                );
+            }
+        }
+        let mut bits: std::vec::Vec<u64> = (1..0x7ff0_0000_0000_0000)
+            .step_by(0x0000_1000_0001_3001)
+            .collect();
+        bits.extend(0x7fef_ffff_ffff_0000..0x7ff0_0000_0000_0000);
+        bits.extend(1..0x1000);
+        bits.resize(bits.len().next_multiple_of(8), 1);
+        for chunk in bits.chunks_exact(8) {
+            let x: std::vec::Vec<f64> = chunk.iter().map(|&b| f64::from_bits(b)).collect();
+            let (e, m) = F64x8::load(&x).frexp_centered();
+            let (mut es, mut ms) = ([0.0; 8], [0.0; 8]);
+            e.store(&mut es);
+            m.store(&mut ms);
+            for i in 0..8 {
+                let (want_e, want_m) = x[i].frexp_centered();
+                assert_eq!(
+                    (es[i].to_bits(), ms[i].to_bits()),
+                    (want_e.to_bits(), want_m.to_bits()),
+                    "{:e} ({:#018x})",
+                    x[i],
+                    chunk[i]
+                );
+            }
+        }
+    }
 }
