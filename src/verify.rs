@@ -148,7 +148,8 @@ pub struct Albedo {
     pub evaluations: u64,
     /// `true` if `error ≤ tolerance` was reached within [`MAX_REGIONS`]
     /// rectangles; `false` if the budget ran out (the `value` and `error`
-    /// are then still the best available) or the integrand was NaN.
+    /// are then still the best available), the integrand was NaN, or the
+    /// sum overflowed to `+∞`.
     pub converged: bool,
 }
 
@@ -350,7 +351,8 @@ fn push_pieces(breaks: &mut [f64; 12], count: &mut usize, a: f64, b: f64) {
 /// `converged = false`; a tolerance `≤ 0` (or `−∞`, or below the rounding
 /// allowance) can never be met: the budget runs out and `converged` is
 /// `false`; `+∞` accepts the starting grid. The value is the best estimate
-/// in each case.
+/// in each case. A BRDF so large that the sum overflows (`k_d` near
+/// `f64::MAX`) gives `value = +∞` with `converged = false`.
 ///
 /// Cost: `225·(#start + 2·#bisections)` BRDF evaluations, at most
 /// `450·MAX_REGIONS − 225·128 = 421 200`. For smooth lobes at `tolerance =
@@ -484,13 +486,15 @@ pub fn directional_albedo(brdf: &impl Brdf<f64>, n: DVec3, v: DVec3, tolerance: 
             sum = s;
             err += region.error;
         }
-        (sum + comp, err)
+        // Past an overflow the compensation is ∞ − ∞: the sum alone is
+        // the answer (+∞).
+        (if sum.is_finite() { sum + comp } else { sum }, err)
     };
     Albedo {
         value,
         error,
         evaluations,
-        converged: error <= tolerance,
+        converged: error <= tolerance && value.is_finite(),
     }
 }
 
