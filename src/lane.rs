@@ -19,6 +19,9 @@ pub(crate) mod sealed {
 /// with the exceptions stated on each method. Where a method says
 /// "unspecified", the value is some finite or non-finite number, never UB:
 /// the kernels select it away.
+///
+/// No method panics: [`load`](Lane::load) and [`store`](Lane::store) on a
+/// slice shorter than the lanes read zeros and write what fits.
 pub trait Lane:
     sealed::Sealed
     + Copy
@@ -43,13 +46,18 @@ pub trait Lane:
     #[must_use]
     fn splat(value: Self::Scalar) -> Self;
 
-    /// Lanes `0..LANES` of `values`. Precondition: `values.len() ≥ LANES`
-    /// (callers guarantee it; a shorter slice panics rather than reading out
-    /// of bounds).
+    /// Lanes `0..LANES` of `values`.
+    ///
+    /// Never panics and never reads past the slice: if `values` is shorter
+    /// than `LANES`, the lanes past its end are `0` (as portable-simd's
+    /// `load_or_default`); the full-length path has no extra cost.
     #[must_use]
     fn load(values: &[Self::Scalar]) -> Self;
 
-    /// Writes the lanes to `out[0..LANES]`. Precondition as [`load`](Self::load).
+    /// Writes the lanes to `out[0..LANES]`.
+    ///
+    /// Never panics and never writes past the slice: if `out` is shorter
+    /// than `LANES`, only the lanes that fit are written.
     fn store(self, out: &mut [Self::Scalar]);
 
     /// As [`store`](Self::store), with a non-temporal hint (bypassing the
@@ -204,11 +212,13 @@ macro_rules! impl_scalar_lane {
             }
             #[inline(always)]
             fn load(values: &[$t]) -> Self {
-                values[0]
+                values.first().copied().unwrap_or(0.0)
             }
             #[inline(always)]
             fn store(self, out: &mut [$t]) {
-                out[0] = self;
+                if let Some(first) = out.first_mut() {
+                    *first = self;
+                }
             }
             #[inline(always)]
             fn mul_add(a: Self, b: Self, c: Self) -> Self {
@@ -357,20 +367,23 @@ impl<L: Lane> Lane for Pair<L> {
     }
     #[inline(always)]
     fn load(values: &[Self::Scalar]) -> Self {
-        let values = &values[..2 * L::LANES];
-        Self(L::load(values), L::load(&values[L::LANES..]))
+        // A short slice: each half as `L` loads it (zeros past the end).
+        let high = values.get(L::LANES..).unwrap_or(&[]);
+        Self(L::load(values), L::load(high))
     }
     #[inline(always)]
     fn store(self, out: &mut [Self::Scalar]) {
-        let out = &mut out[..2 * L::LANES];
         self.0.store(out);
-        self.1.store(&mut out[L::LANES..]);
+        if let Some(high) = out.get_mut(L::LANES..) {
+            self.1.store(high);
+        }
     }
     #[inline(always)]
     fn store_stream(self, out: &mut [Self::Scalar]) {
-        let out = &mut out[..2 * L::LANES];
         self.0.store_stream(out);
-        self.1.store_stream(&mut out[L::LANES..]);
+        if let Some(high) = out.get_mut(L::LANES..) {
+            self.1.store_stream(high);
+        }
     }
     #[inline(always)]
     fn stream_fence() {
@@ -448,4 +461,46 @@ impl<L: Lane> Lane for Pair<L> {
         // On the pair itself, so that the two halves' polynomials interleave.
         <Self::Scalar as Real>::pow_fast_lanes(self, exponent)
     }
+}
+
+/// `values[..N]` as an array; zeros past the end of a shorter slice.
+#[inline(always)]
+pub(crate) fn lanes_or_zero<T: Real, const N: usize>(values: &[T]) -> [T; N] {
+    let mut lanes = [T::ZERO; N];
+    match values.get(..N) {
+        Some(full) => lanes.copy_from_slice(full),
+        None => lanes[..values.len()].copy_from_slice(values),
+    }
+    lanes
+}
+
+/// Writes `lanes` to `out[..N]`, or as many as fit a shorter `out`.
+#[inline(always)]
+pub(crate) fn store_lanes<T: Copy, const N: usize>(lanes: &[T; N], out: &mut [T]) {
+    match out.get_mut(..N) {
+        Some(full) => full.copy_from_slice(lanes),
+        None => {
+            let fit = out.len();
+            out.copy_from_slice(&lanes[..fit]);
+        }
+    }
+}
+
+/// The backends' [`Lane::load`] of a slice shorter than the lanes: through a
+/// zero-padded buffer. Out of line: it never runs in the kernels.
+#[cold]
+#[inline(never)]
+pub(crate) fn load_short<L: Lane>(values: &[L::Scalar]) -> L {
+    L::load(&lanes_or_zero::<L::Scalar, 64>(values))
+}
+
+/// The backends' [`Lane::store`] to a slice shorter than the lanes: through a
+/// buffer, of which the lanes that fit are copied.
+#[cold]
+#[inline(never)]
+pub(crate) fn store_short<L: Lane>(lanes: L, out: &mut [L::Scalar]) {
+    let mut buffer = [<L::Scalar as Real>::ZERO; 64];
+    lanes.store(&mut buffer);
+    let fit = out.len().min(L::LANES);
+    out[..fit].copy_from_slice(&buffer[..fit]);
 }

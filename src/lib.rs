@@ -75,10 +75,10 @@
 //! | a forced backend the CPU lacks | [`Error::BackendUnavailable`]; nothing is written |
 //!
 //! A batch evaluates each sample on its own: a bad sample changes only its
-//! own outputs. Nothing panics in release builds except the documented
-//! slice preconditions of [`Lane::load`] and [`Lane::store`] (a slice
-//! shorter than the lanes panics rather than being read or written out of
-//! bounds, like glam's `from_slice`). Where the docs say **unspecified**
+//! own outputs. Nothing panics in release builds; [`Lane::load`] and
+//! [`Lane::store`] on a slice shorter than the lanes load zeros past its end
+//! and store the lanes that fit (as portable-simd's `load_or_default`),
+//! never reading or writing out of bounds. Where the docs say **unspecified**
 //! (the lane operations outside their domains, [`sampling::sin_cos_turns`]
 //! beyond its range, random numbers outside `[0, 1)`, non-unit directions
 //! in sampling and verification), the result is some value, never a panic

@@ -15,9 +15,9 @@
 //! Bad input: everything is lane by lane and checks nothing, so a bad lane
 //! changes only its own results: IEEE arithmetic (NaN propagates), the
 //! [`Lane`] operations' documented special cases and "unspecified" values
-//! outside their domains (never a panic, except [`Lane::load`] and
-//! [`Lane::store`] on a slice shorter than the lanes), and the models'
-//! outcomes of the [crate docs](crate#bad-input).
+//! outside their domains (never a panic: [`Lane::load`] and
+//! [`Lane::store`] on a slice shorter than the lanes read zeros and write
+//! what fits), and the models' outcomes of the [crate docs](crate#bad-input).
 //!
 //! ```
 //! use shading::wide::Vec3x8;
@@ -31,7 +31,7 @@
 
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, InnerLoop, Lane, WideFn};
+use crate::lane::{lanes_or_zero, sealed, store_lanes, InnerLoop, Lane, WideFn};
 
 use crate::soa::SoaVec3;
 use crate::vector::{DVec3, Vec3};
@@ -138,13 +138,11 @@ macro_rules! portable_lane {
             }
             #[inline(always)]
             fn load(values: &[$t]) -> Self {
-                let mut lanes = [0.0; $n];
-                lanes.copy_from_slice(&values[..$n]);
-                Self(lanes)
+                Self(lanes_or_zero(values))
             }
             #[inline(always)]
             fn store(self, out: &mut [$t]) {
-                out[..$n].copy_from_slice(&self.0);
+                store_lanes(&self.0, out);
             }
             #[inline(always)]
             fn mul_add(a: Self, b: Self, c: Self) -> Self {
@@ -387,13 +385,11 @@ impl Lane for F32x16 {
     }
     #[inline(always)]
     fn load(values: &[f32]) -> Self {
-        let mut lanes = [0.0; 16];
-        lanes.copy_from_slice(&values[..16]);
-        Self(lanes)
+        Self(lanes_or_zero(values))
     }
     #[inline(always)]
     fn store(self, out: &mut [f32]) {
-        out[..16].copy_from_slice(&self.0);
+        store_lanes(&self.0, out);
     }
     #[inline(always)]
     fn mul_add(a: Self, b: Self, c: Self) -> Self {

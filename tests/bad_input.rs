@@ -8,8 +8,7 @@
 //!
 //! - Every call runs under `catch_unwind`: a panic fails its cell (with its
 //!   row and column) instead of the whole table. In release builds nothing
-//!   may panic but the documented panics (`Lane::load`/`store` on a short
-//!   slice); in debug builds, additionally, exactly the cells whose
+//!   may panic; in debug builds exactly the cells whose
 //!   documented outcome is a debug assertion must panic, with the crate's
 //!   unit-vector message.
 //! - On an error, outputs must keep the sentinel they were filled with.
@@ -1706,19 +1705,35 @@ where
             },
         );
     }
-    // load / store: a slice shorter than LANES panics (documented: rather
-    // than reading or writing out of bounds); any offset works.
+    // load / store: a slice shorter than LANES loads zeros for the lanes past
+    // its end and stores the lanes that fit (documented); any offset works.
     let lanes = L::LANES;
     let count = 64 / std::mem::size_of::<S<L>>();
-    t.add(&col("load"), Row::Empty, Expect::Panics, || {
-        let _ = L::load(&[]);
-        Observed::Gave(vec![])
-    });
-    t.add(&col("load"), Row::Unequal, Expect::Panics, move || {
-        let short = vec![<S<L> as Real>::ONE; lanes - 1];
-        let _ = L::load(&short);
-        Observed::Gave(vec![])
-    });
+    t.add(
+        &col("load"),
+        Row::Empty,
+        Expect::one(Check::Flag(true)),
+        || {
+            Observed::Gave(vec![Item::B(
+                lanes_of(L::load(&[])).iter().all(|x| *x == 0.0),
+            )])
+        },
+    );
+    t.add(
+        &col("load"),
+        Row::Unequal,
+        Expect::one(Check::Flag(true)),
+        move || {
+            let short = vec![<S<L> as Real>::ONE; lanes - 1];
+            let got = lanes_of(L::load(&short));
+            let ok = got.len() == lanes
+                && got
+                    .iter()
+                    .enumerate()
+                    .all(|(i, x)| *x == if i + 1 < lanes { 1.0 } else { 0.0 });
+            Observed::Gave(vec![Item::B(ok)])
+        },
+    );
     t.add(
         &col("load"),
         Row::Offsets,
@@ -1734,7 +1749,7 @@ where
             Observed::Gave(vec![Item::B(ok)])
         },
     );
-    // store_stream is store with a hint: the same precondition.
+    // store_stream is store with a hint: the same outcomes.
     for (method, streaming) in [("store", false), ("store_stream", true)] {
         let store = move |x: L, out: &mut [S<L>]| {
             if streaming {
@@ -1744,15 +1759,32 @@ where
                 x.store(out);
             }
         };
-        t.add(&col(method), Row::Empty, Expect::Panics, move || {
-            store(splat(1.0), &mut []);
-            Observed::Gave(vec![])
-        });
-        t.add(&col(method), Row::Unequal, Expect::Panics, move || {
-            let mut short = vec![<S<L> as Real>::ONE; lanes - 1];
-            store(splat(1.0), &mut short);
-            Observed::Gave(vec![])
-        });
+        t.add(
+            &col(method),
+            Row::Empty,
+            Expect::one(Check::Flag(true)),
+            move || {
+                store(splat(1.0), &mut []);
+                Observed::Gave(vec![Item::B(true)])
+            },
+        );
+        t.add(
+            &col(method),
+            Row::Unequal,
+            Expect::one(Check::Flag(true)),
+            move || {
+                let mut buf = sentinels::<S<L>>(lanes + 3);
+                let values: L = lanes_from(&(0..lanes).map(|i| i as f64).collect::<Vec<_>>());
+                store(values, &mut buf[..lanes - 1]);
+                let (stored, after) = buf.split_at(lanes - 1);
+                let ok = untouched(after)
+                    && stored
+                        .iter()
+                        .enumerate()
+                        .all(|(i, s)| s.to_f64() == i as f64);
+                Observed::Gave(vec![Item::B(ok)])
+            },
+        );
         t.add(
             &col(method),
             Row::Offsets,

@@ -456,7 +456,7 @@ fn top_binade_bases_with_small_exponents() {
         .filter(|r| !matches!(r, Route::Batch(..)));
     for route in portable {
         let mut fails = Vec::new();
-        for alpha in [1.401_298_5e-45, 1e-3, 0.1, 0.5] {
+        for alpha in [f32::from_bits(1), 1e-3, 0.1, 0.5] {
             fails.extend(check_all(route, &bases, alpha));
         }
         assert!(fails.is_empty(), "{}", fails.join("\n"));

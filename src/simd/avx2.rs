@@ -11,7 +11,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, InnerLoop, Lane, Pair, WideFn};
+use crate::lane::{load_short, sealed, store_short, InnerLoop, Lane, Pair, WideFn};
 use crate::simd::Job;
 
 cpufeatures::new!(avx2_fma, "avx2", "fma");
@@ -120,21 +120,27 @@ impl Lane for F32x8 {
     }
     #[inline(always)]
     fn load(values: &[f32]) -> Self {
-        let values = &values[..8];
+        let Some(values) = values.get(..8) else {
+            return load_short(values);
+        };
         // SAFETY: `values` has exactly 8 elements, `loadu` is unaligned, and
         // AVX is present (module invariant).
         Self(unsafe { _mm256_loadu_ps(values.as_ptr()) })
     }
     #[inline(always)]
     fn store(self, out: &mut [f32]) {
-        let out = &mut out[..8];
+        let Some(out) = out.get_mut(..8) else {
+            return store_short(self, out);
+        };
         // SAFETY: `out` has exactly 8 elements, `storeu` is unaligned, and
         // AVX is present (module invariant).
         unsafe { _mm256_storeu_ps(out.as_mut_ptr(), self.0) }
     }
     #[inline(always)]
     fn store_stream(self, out: &mut [f32]) {
-        let out = &mut out[..8];
+        let Some(out) = out.get_mut(..8) else {
+            return store_short(self, out);
+        };
         if out.as_ptr().align_offset(32) == 0 {
             // SAFETY: `out` has exactly 8 elements and is 32-byte
             // aligned, as the streaming store requires; the CPU has the
@@ -259,21 +265,27 @@ impl Lane for F64x4 {
     }
     #[inline(always)]
     fn load(values: &[f64]) -> Self {
-        let values = &values[..4];
+        let Some(values) = values.get(..4) else {
+            return load_short(values);
+        };
         // SAFETY: `values` has exactly 4 elements, `loadu` is unaligned, and
         // AVX is present (module invariant).
         Self(unsafe { _mm256_loadu_pd(values.as_ptr()) })
     }
     #[inline(always)]
     fn store(self, out: &mut [f64]) {
-        let out = &mut out[..4];
+        let Some(out) = out.get_mut(..4) else {
+            return store_short(self, out);
+        };
         // SAFETY: `out` has exactly 4 elements, `storeu` is unaligned, and
         // AVX is present (module invariant).
         unsafe { _mm256_storeu_pd(out.as_mut_ptr(), self.0) }
     }
     #[inline(always)]
     fn store_stream(self, out: &mut [f64]) {
-        let out = &mut out[..4];
+        let Some(out) = out.get_mut(..4) else {
+            return store_short(self, out);
+        };
         if out.as_ptr().align_offset(32) == 0 {
             // SAFETY: `out` has exactly 4 elements and is 32-byte
             // aligned, as the streaming store requires; the CPU has the

@@ -7,7 +7,7 @@
 use core::arch::x86_64::*;
 use core::ops::{Add, BitOr, Div, Mul, Sub};
 
-use crate::lane::{sealed, InnerLoop, Lane, Pair, WideFn};
+use crate::lane::{load_short, sealed, store_short, InnerLoop, Lane, Pair, WideFn};
 use crate::simd::Job;
 
 /// 4 `f32` lanes in an SSE register.
@@ -98,20 +98,26 @@ impl Lane for F32x4 {
     }
     #[inline(always)]
     fn load(values: &[f32]) -> Self {
-        let values = &values[..4];
-        // SAFETY: `values` has exactly 4 elements (the slice index above
+        let Some(values) = values.get(..4) else {
+            return load_short(values);
+        };
+        // SAFETY: `values` has exactly 4 elements (the `get` above
         // checked it), and `loadu` has no alignment requirement.
         Self(unsafe { _mm_loadu_ps(values.as_ptr()) })
     }
     #[inline(always)]
     fn store(self, out: &mut [f32]) {
-        let out = &mut out[..4];
+        let Some(out) = out.get_mut(..4) else {
+            return store_short(self, out);
+        };
         // SAFETY: `out` has exactly 4 elements, `storeu` is unaligned.
         unsafe { _mm_storeu_ps(out.as_mut_ptr(), self.0) }
     }
     #[inline(always)]
     fn store_stream(self, out: &mut [f32]) {
-        let out = &mut out[..4];
+        let Some(out) = out.get_mut(..4) else {
+            return store_short(self, out);
+        };
         if out.as_ptr().align_offset(16) == 0 {
             // SAFETY: `out` has exactly 4 elements and is 16-byte
             // aligned, as the streaming store requires; the CPU has the
@@ -232,19 +238,25 @@ impl Lane for F64x2 {
     }
     #[inline(always)]
     fn load(values: &[f64]) -> Self {
-        let values = &values[..2];
+        let Some(values) = values.get(..2) else {
+            return load_short(values);
+        };
         // SAFETY: `values` has exactly 2 elements; `loadu` is unaligned.
         Self(unsafe { _mm_loadu_pd(values.as_ptr()) })
     }
     #[inline(always)]
     fn store(self, out: &mut [f64]) {
-        let out = &mut out[..2];
+        let Some(out) = out.get_mut(..2) else {
+            return store_short(self, out);
+        };
         // SAFETY: `out` has exactly 2 elements; `storeu` is unaligned.
         unsafe { _mm_storeu_pd(out.as_mut_ptr(), self.0) }
     }
     #[inline(always)]
     fn store_stream(self, out: &mut [f64]) {
-        let out = &mut out[..2];
+        let Some(out) = out.get_mut(..2) else {
+            return store_short(self, out);
+        };
         if out.as_ptr().align_offset(16) == 0 {
             // SAFETY: `out` has exactly 2 elements and is 16-byte
             // aligned, as the streaming store requires; the CPU has the
