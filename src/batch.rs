@@ -9,7 +9,10 @@
 //! Every call first checks that each per-sample input and output has the
 //! batch's length; on a mismatch it returns [`Error::LengthMismatch`]
 //! naming the argument and both lengths, and writes nothing. Evaluation
-//! itself cannot fail and never panics.
+//! itself cannot fail and never panics. An empty batch (every slice empty)
+//! is `Ok(())` and writes nothing. The values are not checked: NaN, ±∞ and
+//! non-unit vectors in the slices give each sample the outcome of the
+//! [crate docs' bad-input table](crate#bad-input).
 //!
 //! # Accuracy
 //!
@@ -69,7 +72,8 @@ use crate::vector::Vector3;
 
 /// A borrowed structure-of-arrays view of 3-vectors: vector `i` is
 /// `(x[i], y[i], z[i])`. The three slices have one length, checked when
-/// the view is made.
+/// the view is made; the components are not checked (NaN, ±∞ and non-unit
+/// vectors reach the kernels as they are).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SoaSlices<'a, T> {
     x: &'a [T],

@@ -37,6 +37,10 @@ pub struct Cosines<L> {
 
 impl<T: crate::Real> Cosines<T> {
     /// The dot products of one sample's unit vectors.
+    ///
+    /// Checks nothing: the vectors are taken as they are (NaN propagates
+    /// into the dot products it touches, a non-unit vector gives the dot
+    /// products of that vector, in IEEE arithmetic).
     #[inline]
     #[must_use]
     pub fn from_vectors<V: crate::Vector3<Scalar = T>>(n: V, l: V, v: V) -> Self {
@@ -52,7 +56,8 @@ impl<T: crate::Real> Cosines<T> {
 
     /// From the three cosines of unit vectors alone, with the identities
     /// `N·(L+V) = N·L + N·V` and `|L+V|² = 2 + 2 L·V` (less accurate near
-    /// `L = −V`; see the type's docs).
+    /// `L = −V`; see the type's docs). Checks nothing: NaN and out-of-range
+    /// cosines are stored as they come.
     #[inline]
     #[must_use]
     pub fn from_dots(n_dot_l: T, n_dot_v: T, l_dot_v: T) -> Self {

@@ -166,12 +166,17 @@ pub trait Lane:
     #[doc(hidden)]
     fn run_inner<K: InnerLoop>(inner: K);
 
-    /// `self^exponent` in the accurate tier (see [`crate::pow`]).
+    /// `self^exponent` in the accurate tier (see [`crate::pow`]): per lane,
+    /// within 1 ULP on the domain `x ∈ [0, 1]`, `α ≥ 0`, with that module's
+    /// special cases (a NaN base or exponent gives NaN, except `x^0 = 1`).
     #[must_use]
     fn pow_accurate(self, exponent: Self::Scalar) -> Self;
 
     /// `self^exponent` in the fast tier's polynomial path (see [`crate::pow`];
-    /// the repeated-squaring path for integral exponents is chosen per batch).
+    /// the repeated-squaring path for integral exponents is chosen per batch):
+    /// relative error ≤ 1e-5 where the result is ≥ 2^−20, absolute ≤ 1e-11
+    /// below, with the same special cases as
+    /// [`pow_accurate`](Self::pow_accurate).
     #[must_use]
     fn pow_fast(self, exponent: Self::Scalar) -> Self;
 }

@@ -92,7 +92,8 @@ impl Backend {
         matches!(self, Backend::Avx2Fma | Backend::Avx512)
     }
 
-    /// The backend named `name` (as [`name`](Self::name) spells it).
+    /// The backend named `name` (as [`name`](Self::name) spells it: exact
+    /// and case-sensitive, so `"AVX512"` or `" avx512"` give `None`).
     #[must_use]
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|b| b.name() == name)
