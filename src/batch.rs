@@ -390,7 +390,10 @@ impl<M: ShadingModel<T>, T: Real> ShadeJob<'_, M, T> {
     }
 }
 
-impl<M: ShadingModel<T>, T: Real> Job<T> for ShadeJob<'_, M, T> {
+// By reference: the caller has just written the job field by field, and a
+// copy reads it back in wider words, which stalls store forwarding (~5 ns
+// per call, measured in `run_shade`).
+impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
     type Output = ();
     #[inline(always)]
     fn run<L: Lane<Scalar = T>>(self) {
@@ -406,12 +409,12 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for ShadeJob<'_, M, T> {
 
 /// Validates and runs a shading job on the chosen backend.
 pub(crate) fn run_shade<M: ShadingModel<T>, T: Real>(
-    job: ShadeJob<'_, M, T>,
+    mut job: ShadeJob<'_, M, T>,
     options: BatchOptions,
 ) -> Result<(), Error> {
     let backend = options.resolve_backend()?;
     job.validate()?;
-    T::run_on(backend, job);
+    T::run_on(backend, &mut job);
     Ok(())
 }
 
@@ -836,13 +839,13 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
 
 /// The whole shading job: blocks, buffers, and the monomorphized inner loop.
 #[inline(always)]
-fn shade<L, M, P>(job: ShadeJob<'_, M, L::Scalar>, pow: P)
+fn shade<L, M, P>(job: &mut ShadeJob<'_, M, L::Scalar>, pow: P)
 where
     L: Lane,
     M: ShadingModel<L::Scalar>,
     P: PowFn<L::Scalar>,
 {
-    match job.out {
+    match &mut job.out {
         ShadeOutput::Total(out) => shade_into::<L, M, P, false>(
             job.model,
             job.ambient,
@@ -894,8 +897,57 @@ fn shade_into<L, M, P, const TERMS: bool>(
         );
     let start = if done { body } else { 0 };
     if start < len {
+        L::run_inner(ShadeBlocks::<L, M, P, TERMS> {
+            model,
+            ambient,
+            pow,
+            normals,
+            view,
+            lights,
+            first,
+            second,
+            start,
+            stream,
+        });
+    }
+}
+
+/// [`shade_blocks`]' arguments, so that it runs in a function of its own
+/// compiled for the backend (as the inner loop): its block buffers, about
+/// 14 KiB of stack with a probe per page, then stay off the in-place path,
+/// which had paid for them on every call.
+struct ShadeBlocks<'a, 'o, L: Lane, M, P, const TERMS: bool> {
+    model: &'a M,
+    ambient: L::Scalar,
+    pow: P,
+    normals: &'a Directions<'a, L::Scalar>,
+    view: &'a Directions<'a, L::Scalar>,
+    lights: &'a BatchLights<'a, L::Scalar>,
+    first: &'o mut [L::Scalar],
+    second: &'o mut [L::Scalar],
+    start: usize,
+    stream: bool,
+}
+
+impl<L, M, P, const TERMS: bool> InnerLoop for ShadeBlocks<'_, '_, L, M, P, TERMS>
+where
+    L: Lane,
+    M: ShadingModel<L::Scalar>,
+    P: PowFn<L::Scalar>,
+{
+    #[inline(always)]
+    fn run(self) {
         shade_blocks::<L, M, P, TERMS>(
-            model, ambient, pow, normals, view, lights, first, second, start, stream,
+            self.model,
+            self.ambient,
+            self.pow,
+            self.normals,
+            self.view,
+            self.lights,
+            self.first,
+            self.second,
+            self.start,
+            self.stream,
         );
     }
 }
@@ -1003,9 +1055,9 @@ fn in_place<'b, T: Real>(directions: &Directions<'b, T>, end: usize) -> Option<C
 
 /// Samples `start..` in blocks: the layouts that need transposing, the
 /// padded last chunk, and streaming batches (with their aligned head).
-/// Inlined into the backend's function like the rest of the driver: out of
-/// line it would lose the backend's target features, and the transposes of
-/// the array layouts ran half as fast.
+/// Run through [`Lane::run_inner`] ([`ShadeBlocks`]), so compiled for the
+/// backend's target features: a plain out-of-line function would lose
+/// them, and the transposes of the array layouts ran half as fast.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn shade_blocks<L, M, P, const TERMS: bool>(

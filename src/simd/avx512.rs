@@ -257,9 +257,13 @@ impl Lane for F32x16 {
     }
     #[inline(always)]
     fn run_inner<K: InnerLoop>(inner: K) {
+        // Called through an opaque pointer: rustc emits no `noinline` for
+        // `#[target_feature]` functions, and LLVM inlined the once-called
+        // block driver (its 14 KiB of buffers then cost every call).
+        let function: unsafe fn(K) = inner_f32x16::<K>;
         // SAFETY: a value of this lane type exists only after the CPU
         // features were detected (module invariant).
-        unsafe { inner_f32x16(inner) }
+        unsafe { core::hint::black_box(function)(inner) }
     }
     #[inline(always)]
     fn pow_accurate(self, exponent: f32) -> Self {
@@ -393,9 +397,13 @@ impl Lane for F64x8 {
     }
     #[inline(always)]
     fn run_inner<K: InnerLoop>(inner: K) {
+        // Called through an opaque pointer: rustc emits no `noinline` for
+        // `#[target_feature]` functions, and LLVM inlined the once-called
+        // block driver (its 14 KiB of buffers then cost every call).
+        let function: unsafe fn(K) = inner_f64x8::<K>;
         // SAFETY: a value of this lane type exists only after the CPU
         // features were detected (module invariant).
-        unsafe { inner_f64x8(inner) }
+        unsafe { core::hint::black_box(function)(inner) }
     }
     #[inline(always)]
     fn pow_accurate(self, exponent: f64) -> Self {
