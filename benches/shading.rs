@@ -122,6 +122,8 @@ mod floor {
         }
     }
 
+    /// # Safety
+    /// The CPU must have AVX-512F, and every input as long as `out`.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     unsafe fn run_avx512<const N: usize>(inputs: [&[f32]; N], out: &mut [f32]) {
