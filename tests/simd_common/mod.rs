@@ -973,7 +973,14 @@ impl Fmt {
 
     /// A constant of the code rounded once to this format.
     pub fn constant(&self, x: f64) -> Val {
-        self.round(x, x, x, false, false)
+        // A constant in the subnormal range is rounded to its absolute grid
+        // (found by fuzzing: `k_s·norm` of a subnormal `k_s`).
+        let min_normal = if self.single {
+            f64::from(f32::MIN_POSITIVE)
+        } else {
+            f64::MIN_POSITIVE
+        };
+        self.round(x, x, x, x.abs() < min_normal, false)
     }
 
     /// The pow step: `max0(c)^α` in `model`.
