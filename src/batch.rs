@@ -937,18 +937,7 @@ where
 {
     #[inline(always)]
     fn run(self) {
-        shade_blocks::<L, M, P, TERMS>(
-            self.model,
-            self.ambient,
-            self.pow,
-            self.normals,
-            self.view,
-            self.lights,
-            self.first,
-            self.second,
-            self.start,
-            self.stream,
-        );
+        shade_blocks(self);
     }
 }
 
@@ -1059,23 +1048,24 @@ fn in_place<'b, T: Real>(directions: &Directions<'b, T>, end: usize) -> Option<C
 /// backend's target features: a plain out-of-line function would lose
 /// them, and the transposes of the array layouts ran half as fast.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn shade_blocks<L, M, P, const TERMS: bool>(
-    model: &M,
-    ambient: L::Scalar,
-    pow: P,
-    normals: &Directions<'_, L::Scalar>,
-    view: &Directions<'_, L::Scalar>,
-    lights: &BatchLights<'_, L::Scalar>,
-    first: &mut [L::Scalar],
-    second: &mut [L::Scalar],
-    mut start: usize,
-    stream: bool,
-) where
+fn shade_blocks<L, M, P, const TERMS: bool>(blocks: ShadeBlocks<'_, '_, L, M, P, TERMS>)
+where
     L: Lane,
     M: ShadingModel<L::Scalar>,
     P: PowFn<L::Scalar>,
 {
+    let ShadeBlocks {
+        model,
+        ambient,
+        pow,
+        normals,
+        view,
+        lights,
+        first,
+        second,
+        mut start,
+        stream,
+    } = blocks;
     let len = first.len();
     let borrowable = normals.borrowable(false)
         && view.borrowable(true)

@@ -412,16 +412,7 @@ fn vector_helpers<T: TestReal>(t: &mut Table) {
             expect,
             move || {
                 let c = shading::Cosines::from_vectors(vec::<T>(n), vec::<T>(L), vec::<T>(V));
-                scalars(
-                    [
-                        c.n_dot_l,
-                        c.n_dot_v,
-                        c.l_dot_v,
-                        c.n_dot_half_sum,
-                        c.half_sum_len2,
-                    ]
-                    .map(|x| x.to_f64()),
-                )
+                scalars(cosine_fields(c).map(|x| x.to_f64()))
             },
         );
     }
@@ -435,16 +426,7 @@ fn vector_helpers<T: TestReal>(t: &mut Table) {
             move || {
                 let c =
                     shading::Cosines::from_dots(T::from_f64(0.8), T::from_f64(0.8), T::from_f64(x));
-                scalars(
-                    [
-                        c.n_dot_l,
-                        c.n_dot_v,
-                        c.l_dot_v,
-                        c.n_dot_half_sum,
-                        c.half_sum_len2,
-                    ]
-                    .map(|x| x.to_f64()),
-                )
+                scalars(cosine_fields(c).map(|x| x.to_f64()))
             },
         );
     }
@@ -1191,6 +1173,17 @@ fn lanes_from<L: Lane>(values: &[f64]) -> L {
 }
 
 /// The lanes of `x`, widened.
+/// The five dot products of a `Cosines`, in field order.
+fn cosine_fields<T>(c: shading::Cosines<T>) -> [T; 5] {
+    [
+        c.n_dot_l,
+        c.n_dot_v,
+        c.l_dot_v,
+        c.n_dot_half_sum,
+        c.half_sum_len2,
+    ]
+}
+
 fn lanes_of<L: Lane>(x: L) -> Vec<f64> {
     let mut buf = [<L::Scalar as Real>::ZERO; 64];
     x.store(&mut buf);
@@ -1867,17 +1860,7 @@ where
                     SoaVec3::splat(vec::<S<L>>(L)),
                     SoaVec3::splat(vec::<S<L>>(V)),
                 );
-                scalars(
-                    [
-                        c.n_dot_l,
-                        c.n_dot_v,
-                        c.l_dot_v,
-                        c.n_dot_half_sum,
-                        c.half_sum_len2,
-                    ]
-                    .into_iter()
-                    .flat_map(lanes_of),
-                )
+                scalars(cosine_fields(c).into_iter().flat_map(lanes_of))
             },
         );
         t.add(
