@@ -183,7 +183,11 @@ fn check_half_vector<T: Scalar>(c: &Case) -> Result<(), TestCaseError> {
     let slack = f64_slack(1.0);
     prop_assert!((hd - h_ref).length() <= e + slack, "H = {hd} vs {h_ref}");
     // H bisects L and V: H·L − H·V = H·(L − V) = (|L|² − |V|²)/|L + V| exactly.
-    let asymmetry = (ld.length_squared() - vd.length_squared()).abs() / len;
+    // Plus this reference's own rounding of that term (the two squared
+    // lengths, their difference, the quotient), which near L = −V is as
+    // large as the term itself.
+    let asymmetry = (ld.length_squared() - vd.length_squared()).abs() / len
+        + 4.0 * U64 * (ld.length_squared() + vd.length_squared()) / len;
     prop_assert!(
         (hd.dot(ld) - hd.dot(vd)).abs() <= e * (ld - vd).length() + asymmetry + slack,
         "H·L = {} vs H·V = {}",
