@@ -30,5 +30,5 @@ glossy_model!(
     /// # Ok::<(), shading::Error>(())
     /// ```
     BlinnPhong,
-    kernel::blinn_phong_specular
+    kernel::n_dot_h
 );

@@ -6,9 +6,10 @@
 //! their parameters and validation here.
 
 /// Defines a glossy model type: its parameters, validation, getters and
-/// its [`ShadingModel`] implementation with the given specular kernel.
+/// its [`ShadingModel`] implementation with the given lobe cosine (a
+/// function of the [`Cosines`](crate::Cosines)).
 macro_rules! glossy_model {
-    ($(#[$doc:meta])* $name:ident, $specular:path) => {
+    ($(#[$doc:meta])* $name:ident, $lobe_cos:path) => {
         $(#[$doc])*
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct $name<T: $crate::Real = f32> {
@@ -99,8 +100,14 @@ macro_rules! glossy_model {
                 scaled_specular: L,
                 pow: impl $crate::pow::PowFn<T>,
             ) -> L {
-                $crate::kernel::diffuse_plus(c.n_dot_l, scaled_diffuse, ambient)
-                    + $specular(c, scaled_specular, self.shininess, pow)
+                $crate::kernel::lobe_plus(
+                    c.n_dot_l,
+                    $lobe_cos(c),
+                    scaled_specular,
+                    self.shininess,
+                    pow,
+                    $crate::kernel::diffuse_plus(c.n_dot_l, scaled_diffuse, ambient),
+                )
             }
 
             #[inline(always)]
@@ -113,7 +120,13 @@ macro_rules! glossy_model {
             ) -> (L, L) {
                 (
                     $crate::kernel::diffuse(c.n_dot_l, scaled_diffuse),
-                    $specular(c, scaled_specular, self.shininess, pow),
+                    $crate::kernel::lobe(
+                        c.n_dot_l,
+                        $lobe_cos(c),
+                        scaled_specular,
+                        self.shininess,
+                        pow,
+                    ),
                 )
             }
         }

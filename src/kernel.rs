@@ -80,14 +80,11 @@ pub(crate) fn nan_or_zero<L: Lane>(x: L) -> L {
     x - x
 }
 
-/// `R·V = 2(N·L)(N·V) − L·V` (the `2(N·L)` product and the subtraction may fuse).
+/// `R·V = 2(N·L)(N·V) − L·V` (the product and the subtraction may fuse;
+/// `2(N·L)` is exact).
 #[inline(always)]
 pub(crate) fn r_dot_v<L: Lane>(c: Cosines<L>) -> L {
-    L::mul_add(
-        c.n_dot_l + c.n_dot_l,
-        c.n_dot_v,
-        L::splat(<L::Scalar as crate::Real>::ZERO) - c.l_dot_v,
-    )
+    L::mul_sub(c.n_dot_l + c.n_dot_l, c.n_dot_v, c.l_dot_v)
 }
 
 /// `N·H = N·(L+V) / |L+V|`; `0` where `L = −V` (no bisector).
@@ -110,6 +107,13 @@ pub(crate) fn diffuse_plus<L: Lane>(n_dot_l: L, kd_id: L, addend: L) -> L {
     L::mul_add(kd_id, n_dot_l.max0(), addend)
 }
 
+/// `max(cos, 0)^α`, NaN for a NaN or infinite cosine (`x − x` added:
+/// `pow` alone gives `x^0 = 1` for NaN and `(+∞)^α = +∞`).
+#[inline(always)]
+fn lobe_power<L: Lane>(x: L, alpha: L::Scalar, pow: impl PowFn<L::Scalar>) -> L {
+    pow.pow(x, alpha) + nan_or_zero(x)
+}
+
 /// A specular lobe `ks_is·max(cos, 0)^α`, zero where `N·L ≤ 0` (no highlight
 /// on the side facing away from the light). NaN cosines give NaN.
 #[inline(always)]
@@ -121,31 +125,26 @@ pub(crate) fn lobe<L: Lane>(
     pow: impl PowFn<L::Scalar>,
 ) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
-    let x = lobe_cos.max0();
-    let specular = ks_is * (pow.pow(x, alpha) + nan_or_zero(x));
+    let specular = ks_is * lobe_power(lobe_cos.max0(), alpha, pow);
     L::select(n_dot_l.le(zero), zero, specular)
 }
 
-/// Phong's specular term `k_s·i_s·max(R·V, 0)^α`, zero where `N·L ≤ 0`.
+/// `addend + ks_is·max(cos, 0)^α`, the product and sum fusable; `addend`
+/// alone where `N·L ≤ 0` (selected after the sum, so that an infinite
+/// `ks_is` never meets a gated 0). The total of one light in one
+/// multiply-add instead of a product, a select and a sum.
 #[inline(always)]
-pub(crate) fn phong_specular<L: Lane>(
-    c: Cosines<L>,
+pub(crate) fn lobe_plus<L: Lane>(
+    n_dot_l: L,
+    lobe_cos: L,
     ks_is: L,
     alpha: L::Scalar,
     pow: impl PowFn<L::Scalar>,
+    addend: L,
 ) -> L {
-    lobe(c.n_dot_l, r_dot_v(c), ks_is, alpha, pow)
-}
-
-/// Blinn-Phong's specular term `k_s·i_s·max(N·H, 0)^α`, zero where `N·L ≤ 0`.
-#[inline(always)]
-pub(crate) fn blinn_phong_specular<L: Lane>(
-    c: Cosines<L>,
-    ks_is: L,
-    alpha: L::Scalar,
-    pow: impl PowFn<L::Scalar>,
-) -> L {
-    lobe(c.n_dot_l, n_dot_h(c), ks_is, alpha, pow)
+    let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
+    let total = L::mul_add(ks_is, lobe_power(lobe_cos.max0(), alpha, pow), addend);
+    L::select(n_dot_l.le(zero), addend, total)
 }
 
 /// A BRDF `diffuse + specular·max(cos, 0)^n` (no cosine factor), zero unless
@@ -160,7 +159,10 @@ pub(crate) fn brdf<L: Lane>(
     pow: impl PowFn<L::Scalar>,
 ) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
-    let x = lobe_cos.max0();
-    let value = L::mul_add(specular, pow.pow(x, exponent) + nan_or_zero(x), diffuse);
+    let value = L::mul_add(
+        specular,
+        lobe_power(lobe_cos.max0(), exponent, pow),
+        diffuse,
+    );
     L::select(c.n_dot_l.le(zero) | c.n_dot_v.le(zero), zero, value)
 }

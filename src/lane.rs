@@ -89,6 +89,11 @@ pub trait Lane:
     #[must_use]
     fn mul_add(a: Self, b: Self, c: Self) -> Self;
 
+    /// `a·b − c`, fused or not exactly as [`mul_add`](Self::mul_add)
+    /// (`vfmsub` where it fuses: the negation of `c` costs nothing).
+    #[must_use]
+    fn mul_sub(a: Self, b: Self, c: Self) -> Self;
+
     /// Per lane `self ≤ rhs` (false if either is NaN).
     #[must_use]
     fn le(self, rhs: Self) -> Self::Mask;
@@ -96,6 +101,12 @@ pub trait Lane:
     /// Per lane `self < rhs` (false if either is NaN).
     #[must_use]
     fn lt(self, rhs: Self) -> Self::Mask;
+
+    /// Per lane `!(self < rhs)`: true where `self ≥ rhs` or either is NaN
+    /// (one unordered compare, where `!lt` would cost an inversion of the
+    /// mask).
+    #[must_use]
+    fn not_lt(self, rhs: Self) -> Self::Mask;
 
     /// Per lane `if mask { if_true } else { if_false }`.
     #[must_use]
@@ -230,12 +241,20 @@ macro_rules! impl_scalar_lane {
                 a * b + c
             }
             #[inline(always)]
+            fn mul_sub(a: Self, b: Self, c: Self) -> Self {
+                a * b - c
+            }
+            #[inline(always)]
             fn le(self, rhs: Self) -> bool {
                 self <= rhs
             }
             #[inline(always)]
             fn lt(self, rhs: Self) -> bool {
                 self < rhs
+            }
+            #[inline(always)]
+            fn not_lt(self, rhs: Self) -> bool {
+                self.partial_cmp(&rhs) != Some(core::cmp::Ordering::Less)
             }
             #[inline(always)]
             fn select(mask: bool, if_true: Self, if_false: Self) -> Self {
@@ -404,12 +423,20 @@ impl<L: Lane> Lane for Pair<L> {
         Self(L::mul_add(a.0, b.0, c.0), L::mul_add(a.1, b.1, c.1))
     }
     #[inline(always)]
+    fn mul_sub(a: Self, b: Self, c: Self) -> Self {
+        Self(L::mul_sub(a.0, b.0, c.0), L::mul_sub(a.1, b.1, c.1))
+    }
+    #[inline(always)]
     fn le(self, rhs: Self) -> Self::Mask {
         PairMask(self.0.le(rhs.0), self.1.le(rhs.1))
     }
     #[inline(always)]
     fn lt(self, rhs: Self) -> Self::Mask {
         PairMask(self.0.lt(rhs.0), self.1.lt(rhs.1))
+    }
+    #[inline(always)]
+    fn not_lt(self, rhs: Self) -> Self::Mask {
+        PairMask(self.0.not_lt(rhs.0), self.1.not_lt(rhs.1))
     }
     #[inline(always)]
     fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self {

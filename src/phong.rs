@@ -31,5 +31,5 @@ glossy_model!(
     /// # Ok::<(), shading::Error>(())
     /// ```
     Phong,
-    kernel::phong_specular
+    kernel::r_dot_v
 );

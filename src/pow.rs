@@ -65,7 +65,10 @@
 //! - `0^α = 0` and `(−0)^α = +0` for `α > 0`; `1^α = 1`;
 //! - results below `2^−126` (`f32`) / `2^−1022` (`f64`), which would be
 //!   subnormal, are `+0`, computed without a slow path; subnormal `x` is
-//!   handled exactly (pre-scaled);
+//!   handled exactly (pre-scaled); the fast tier's repeated squaring
+//!   flushes by the base (`x < (1 + 2^-12)·2^(−126/n)` gives `+0`), so it
+//!   also returns `+0` for the few normal results below `(1 +
+//!   2^-12)^n·2^−126 ≤ 1.04·2^−126` (absolute error < 5e-40);
 //! - NaN gives NaN, a NaN exponent too; `+∞` gives `+∞`.
 //!
 //! Outside the domain (`x > 1` from non-unit inputs) the same formula runs,
@@ -116,7 +119,8 @@ pub struct AccuratePow;
 pub struct FastPow<T> {
     /// `n` for an integral exponent `n ∈ [1, 128]` in `f32`; 0 otherwise.
     integer: u32,
-    /// Bases below this give results below `2^−126`.
+    /// Bases below this give 0: every subnormal result, and the normal
+    /// ones below `(1 + 2^-12)^n·2^−126` (≤ 1.04·2^−126).
     threshold: T,
 }
 
@@ -131,11 +135,19 @@ impl<T: Real> FastPow<T> {
         let is_f32 = T::EPSILON.to_f64() > 1e-10;
         if is_f32 && (1.0..=128.0).contains(&e) && e == <f64 as Lane>::round_int(e) {
             let n = e as u32;
-            // x^n < 2^-126 ⟺ x < 2^(-126/n). Rounded down, so that no base
-            // with a normal result is flushed; the few just below the exact
-            // edge (whose squares may round into the subnormals) are flushed
-            // after the product instead. No other intermediate is subnormal.
-            let threshold = T::from_f64(<f64 as Real>::exp2(-126.0 / f64::from(n)) * (1.0 - 1e-6));
+            // Bases below the threshold give 0; above it, x^n computed is
+            // normal, with no subnormal intermediate (for x ≤ 1 every square
+            // and partial product is at least the result), so nothing needs
+            // flushing after the product, and NaN and +∞ pass through the
+            // products unchanged: two compare-and-selects fewer than a flush
+            // of the result. The margin `2^-12` covers the product's rounding
+            // (relative ≤ 127·2^-24) and the threshold's own rounding to
+            // `T`; it flushes the normal results in `[2^-126, (1 +
+            // 2^-12)^n·2^-126)` (≤ 1.04·2^-126, absolute error < 5e-40, far
+            // inside the tier's 1e-11) besides every subnormal one.
+            let threshold = T::from_f64(
+                <f64 as Real>::exp2(-126.0 / f64::from(n)) * (1.0 + <f64 as Real>::exp2(-12.0)),
+            );
             Self {
                 integer: n,
                 threshold,
@@ -314,12 +326,15 @@ fn pow_poly<L: Lane, const NL: usize, const NE: usize>(
     L::select(x.lt(infinity), result, x)
 }
 
-/// `x^n` by repeated squaring, bases below `threshold` (whose result would
-/// be subnormal) flushed to 0 first, so that no intermediate is subnormal.
+/// `x^n` by repeated squaring, bases below `threshold` (whose result
+/// would be subnormal or within `2^-12·n` of it) flushed to 0 first, so
+/// that no intermediate and no result is subnormal.
 #[inline(always)]
 fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar) -> L {
     let zero = L::splat(<L::Scalar as Real>::ZERO);
-    let base = L::select(x.lt(L::splat(threshold)), zero, x);
+    // NaN fails the compare and stays NaN; +∞ stays +∞; other
+    // out-of-domain values follow IEEE multiplication (negative → 0).
+    let base = L::select(x.not_lt(L::splat(threshold)), x, zero);
     let mut result = L::splat(<L::Scalar as Real>::ONE);
     let mut square = base;
     let mut bits = n;
@@ -333,14 +348,7 @@ fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar) -> L {
         }
         square = square * square;
     }
-    let result = L::select(
-        L::splat(<L::Scalar as Real>::MIN_POSITIVE).le(result),
-        result,
-        zero,
-    );
-    // NaN and +∞ pass through; other out-of-domain values follow IEEE
-    // multiplication.
-    L::select(x.lt(L::splat(<L::Scalar as Real>::INFINITY)), result, x)
+    result
 }
 
 /// Fast tier, `f32` lanes. See the [module docs](self).

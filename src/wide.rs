@@ -149,12 +149,22 @@ macro_rules! portable_lane {
                 Self(core::array::from_fn(|i| a.0[i] * b.0[i] + c.0[i]))
             }
             #[inline(always)]
+            fn mul_sub(a: Self, b: Self, c: Self) -> Self {
+                Self(core::array::from_fn(|i| a.0[i] * b.0[i] - c.0[i]))
+            }
+            #[inline(always)]
             fn le(self, rhs: Self) -> MaskN<$n> {
                 MaskN(core::array::from_fn(|i| self.0[i] <= rhs.0[i]))
             }
             #[inline(always)]
             fn lt(self, rhs: Self) -> MaskN<$n> {
                 MaskN(core::array::from_fn(|i| self.0[i] < rhs.0[i]))
+            }
+            #[inline(always)]
+            fn not_lt(self, rhs: Self) -> MaskN<$n> {
+                MaskN(core::array::from_fn(|i| {
+        self.0[i].partial_cmp(&rhs.0[i]) != Some(core::cmp::Ordering::Less)
+    }))
             }
             #[inline(always)]
             fn select(mask: MaskN<$n>, if_true: Self, if_false: Self) -> Self {
@@ -396,12 +406,22 @@ impl Lane for F32x16 {
         Self(core::array::from_fn(|i| a.0[i] * b.0[i] + c.0[i]))
     }
     #[inline(always)]
+    fn mul_sub(a: Self, b: Self, c: Self) -> Self {
+        Self(core::array::from_fn(|i| a.0[i] * b.0[i] - c.0[i]))
+    }
+    #[inline(always)]
     fn le(self, rhs: Self) -> MaskN<16> {
         MaskN(core::array::from_fn(|i| self.0[i] <= rhs.0[i]))
     }
     #[inline(always)]
     fn lt(self, rhs: Self) -> MaskN<16> {
         MaskN(core::array::from_fn(|i| self.0[i] < rhs.0[i]))
+    }
+    #[inline(always)]
+    fn not_lt(self, rhs: Self) -> MaskN<16> {
+        MaskN(core::array::from_fn(|i| {
+            self.0[i].partial_cmp(&rhs.0[i]) != Some(core::cmp::Ordering::Less)
+        }))
     }
     #[inline(always)]
     fn select(mask: MaskN<16>, if_true: Self, if_false: Self) -> Self {

@@ -1664,6 +1664,45 @@ where
             )]
         },
     );
+    // mul_sub(a, 2, −½): IEEE, as mul_add.
+    lane_cells::<L>(
+        t,
+        &col("mul_sub(a)"),
+        0.25,
+        specials(),
+        vec![Check::Exact(1.0)],
+        |row, _| {
+            vec![match row {
+                Row::Nan => Check::Nan,
+                Row::PosInf | Row::Max => Check::PosInf,
+                Row::NegInf => Check::NegInf,
+                _ => Check::Approx(0.5),
+            }]
+        },
+        |a| {
+            vec![L::mul_sub(
+                a,
+                L::splat(<S<L> as Real>::TWO),
+                L::splat(-<S<L> as Real>::HALF),
+            )]
+        },
+    );
+    // not_lt against ½: true where `self ≥ ½` and where either side is NaN.
+    lane_cells::<L>(
+        t,
+        &col("not_lt(self)"),
+        0.75,
+        with(specials(), &[(Row::AtLimit, 0.5)]),
+        vec![Check::Exact(1.0)],
+        |_, x| vec![Check::Exact(if x < 0.5 { 0.0 } else { 1.0 })],
+        |x: L| {
+            vec![L::select(
+                x.not_lt(L::splat(<S<L> as Real>::HALF)),
+                L::splat(<S<L> as Real>::ONE),
+                L::splat(<S<L> as Real>::ZERO),
+            )]
+        },
+    );
     // le / lt against ½: false if either side is NaN.
     for (m, strict) in [("le", false), ("lt", true)] {
         lane_cells::<L>(

@@ -24,7 +24,7 @@ use shading::wide::{F32x16, F32x4, F32x8, F64x2, F64x4, F64x8};
 use shading::{Lane, PowTier};
 use simd_common::{
     available_backends, check_accurate, fast_error, pow_exact, same_bits_f32, PowProbe,
-    Rng as TestRng, MIN_NORMAL, U, U64,
+    Rng as TestRng, MIN_NORMAL, SQUARING_FLUSH_EDGE, U, U64,
 };
 
 // ===========================================================================
@@ -536,6 +536,9 @@ fn check_squaring(route: Route, xs: &[f32], alpha: f32) -> Vec<String> {
             }
             continue;
         }
+        if exact < SQUARING_FLUSH_EDGE && g == 0.0 {
+            continue;
+        }
         let rel = (f64::from(g) - exact).abs() / exact;
         if rel > squaring_bound(alpha) {
             fails.push(format!(
@@ -582,23 +585,25 @@ fn integral_exponents_by_repeated_squaring() {
     }
 }
 
-/// Bases just above `2^(-126/n)`: `x^n` is normal (≥ 2^-126), so it is
-/// no "result below 2^-126" that may be flushed, and the squaring bound
-/// applies.
+/// Bases around the flush edge: `x^n` below `2^-126` is `+0`; from
+/// `1.04·2^-126` up (the documented edge of the base's flush) the result is
+/// kept and within the squaring bound; in between either (the docs allow
+/// the flush there). The bases straddle both edges.
 #[test]
-fn repeated_squaring_keeps_the_smallest_normal_results() {
+fn repeated_squaring_flush_edge() {
     let mut fails = Vec::new();
     for alpha in [2.0f32, 8.0, 16.0, 32.0, 64.0, 128.0] {
-        let edge = 2f64.powf(-126.0 / f64::from(alpha));
-        // The first f32 bases at or above the edge whose power is normal.
-        let mut x = edge as f32;
+        let n = f64::from(alpha);
         let mut xs = Vec::new();
-        while xs.len() < 4 {
-            if pow_exact(x, alpha) >= MIN_NORMAL {
-                xs.push(x);
-            }
-            x = f32::from_bits(x.to_bits() + 1);
+        // The bases around 2^(-126/n) and around the kept edge.
+        for edge in [2f64.powf(-126.0 / n), (1.04f64 * MIN_NORMAL).powf(1.0 / n)] {
+            let mid = (edge as f32).to_bits();
+            xs.extend((mid - 40..mid + 40).map(f32::from_bits));
         }
+        assert!(xs
+            .iter()
+            .any(|&x| pow_exact(x, alpha) >= SQUARING_FLUSH_EDGE));
+        assert!(xs.iter().any(|&x| pow_exact(x, alpha) < MIN_NORMAL));
         for route in squaring_routes() {
             fails.extend(check_squaring(route, &xs, alpha));
         }

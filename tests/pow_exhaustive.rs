@@ -9,7 +9,7 @@
 //! oracle (`+0` where it is below `2^-126`); fast relative `1e-5` where
 //! `x^α ≥ 2^-20`, absolute `1e-11` below, and for integral α (repeated
 //! squaring, as `FastPow` chooses) relative `(α−1)·2^-24` where the result
-//! is normal.
+//! is normal and not flushed (`+0` allowed below `1.04·2^-126`).
 //!
 //! Slow (about 10⁹ inputs × 8 exponents), so gated: it runs only with
 //! `SHADING_EXHAUSTIVE=1`, e.g.
@@ -27,7 +27,7 @@ use shading::pow::{FastPow, PowFn};
 use shading::simd::Backend;
 use shading::wide::F32x16;
 use shading::{Lane, PowTier};
-use simd_common::{PowProbe, MIN_NORMAL, U};
+use simd_common::{PowProbe, MIN_NORMAL, SQUARING_FLUSH_EDGE, U};
 
 const ALPHAS: [f32; 8] = [0.5, 1.0, 2.0, 8.0, 32.0, 37.5, 128.0, 1000.0];
 const LAST: u32 = 0x3f80_0000;
@@ -166,7 +166,7 @@ fn judge(
         if squaring && e >= MIN_NORMAL {
             if g == 0.0 {
                 w.flushed += 1;
-                bad = true;
+                bad |= e >= SQUARING_FLUSH_EDGE;
             } else {
                 let rel = (gd - e).abs() / e;
                 if rel > w.max_sq_rel {
@@ -353,7 +353,7 @@ fn every_f32_in_the_unit_interval() {
         "(max rel: fast tier where x^α ≥ 2^-20, bound 1e-5; max abs: below 2^-20, bound 1e-11; \
          squar. rel: fast tier, integral α, where x^α ≥ 2^-126 and the result is not flushed, \
          bound (α−1)·2^-24; flushed: normal results x^α ≥ 2^-126 returned as 0, which the docs \
-         allow only below 2^-126)\n",
+         allow only below 1.04·2^-126)\n",
     );
     println!("{report}");
     assert!(

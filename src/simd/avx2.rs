@@ -168,12 +168,20 @@ impl Lane for F32x8 {
         avx2!(Self(_mm256_fmadd_ps(a.0, b.0, c.0)))
     }
     #[inline(always)]
+    fn mul_sub(a: Self, b: Self, c: Self) -> Self {
+        avx2!(Self(_mm256_fmsub_ps(a.0, b.0, c.0)))
+    }
+    #[inline(always)]
     fn le(self, rhs: Self) -> M32x8 {
         avx2!(M32x8(_mm256_cmp_ps::<_CMP_LE_OQ>(self.0, rhs.0)))
     }
     #[inline(always)]
     fn lt(self, rhs: Self) -> M32x8 {
         avx2!(M32x8(_mm256_cmp_ps::<_CMP_LT_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_lt(self, rhs: Self) -> M32x8 {
+        avx2!(M32x8(_mm256_cmp_ps::<_CMP_NLT_UQ>(self.0, rhs.0)))
     }
     #[inline(always)]
     fn select(mask: M32x8, if_true: Self, if_false: Self) -> Self {
@@ -317,12 +325,20 @@ impl Lane for F64x4 {
         avx2!(Self(_mm256_fmadd_pd(a.0, b.0, c.0)))
     }
     #[inline(always)]
+    fn mul_sub(a: Self, b: Self, c: Self) -> Self {
+        avx2!(Self(_mm256_fmsub_pd(a.0, b.0, c.0)))
+    }
+    #[inline(always)]
     fn le(self, rhs: Self) -> M64x4 {
         avx2!(M64x4(_mm256_cmp_pd::<_CMP_LE_OQ>(self.0, rhs.0)))
     }
     #[inline(always)]
     fn lt(self, rhs: Self) -> M64x4 {
         avx2!(M64x4(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_lt(self, rhs: Self) -> M64x4 {
+        avx2!(M64x4(_mm256_cmp_pd::<_CMP_NLT_UQ>(self.0, rhs.0)))
     }
     #[inline(always)]
     fn select(mask: M64x4, if_true: Self, if_false: Self) -> Self {

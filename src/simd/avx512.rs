@@ -181,12 +181,20 @@ impl Lane for F32x16 {
         avx512!(Self(_mm512_fmadd_ps(a.0, b.0, c.0)))
     }
     #[inline(always)]
+    fn mul_sub(a: Self, b: Self, c: Self) -> Self {
+        avx512!(Self(_mm512_fmsub_ps(a.0, b.0, c.0)))
+    }
+    #[inline(always)]
     fn le(self, rhs: Self) -> M16 {
         avx512!(M16(_mm512_cmp_ps_mask::<_CMP_LE_OQ>(self.0, rhs.0)))
     }
     #[inline(always)]
     fn lt(self, rhs: Self) -> M16 {
         avx512!(M16(_mm512_cmp_ps_mask::<_CMP_LT_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_lt(self, rhs: Self) -> M16 {
+        avx512!(M16(_mm512_cmp_ps_mask::<_CMP_NLT_UQ>(self.0, rhs.0)))
     }
     #[inline(always)]
     fn select(mask: M16, if_true: Self, if_false: Self) -> Self {
@@ -335,12 +343,20 @@ impl Lane for F64x8 {
         avx512!(Self(_mm512_fmadd_pd(a.0, b.0, c.0)))
     }
     #[inline(always)]
+    fn mul_sub(a: Self, b: Self, c: Self) -> Self {
+        avx512!(Self(_mm512_fmsub_pd(a.0, b.0, c.0)))
+    }
+    #[inline(always)]
     fn le(self, rhs: Self) -> M8 {
         avx512!(M8(_mm512_cmp_pd_mask::<_CMP_LE_OQ>(self.0, rhs.0)))
     }
     #[inline(always)]
     fn lt(self, rhs: Self) -> M8 {
         avx512!(M8(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_lt(self, rhs: Self) -> M8 {
+        avx512!(M8(_mm512_cmp_pd_mask::<_CMP_NLT_UQ>(self.0, rhs.0)))
     }
     #[inline(always)]
     fn select(mask: M8, if_true: Self, if_false: Self) -> Self {

@@ -145,12 +145,20 @@ impl Lane for F32x4 {
         a * b + c
     }
     #[inline(always)]
+    fn mul_sub(a: Self, b: Self, c: Self) -> Self {
+        a * b - c
+    }
+    #[inline(always)]
     fn le(self, rhs: Self) -> M32x4 {
         sse2!(M32x4(_mm_cmple_ps(self.0, rhs.0)))
     }
     #[inline(always)]
     fn lt(self, rhs: Self) -> M32x4 {
         sse2!(M32x4(_mm_cmplt_ps(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_lt(self, rhs: Self) -> M32x4 {
+        sse2!(M32x4(_mm_cmpnlt_ps(self.0, rhs.0)))
     }
     #[inline(always)]
     fn select(mask: M32x4, if_true: Self, if_false: Self) -> Self {
@@ -284,12 +292,20 @@ impl Lane for F64x2 {
         a * b + c
     }
     #[inline(always)]
+    fn mul_sub(a: Self, b: Self, c: Self) -> Self {
+        a * b - c
+    }
+    #[inline(always)]
     fn le(self, rhs: Self) -> M64x2 {
         sse2!(M64x2(_mm_cmple_pd(self.0, rhs.0)))
     }
     #[inline(always)]
     fn lt(self, rhs: Self) -> M64x2 {
         sse2!(M64x2(_mm_cmplt_pd(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_lt(self, rhs: Self) -> M64x2 {
+        sse2!(M64x2(_mm_cmpnlt_pd(self.0, rhs.0)))
     }
     #[inline(always)]
     fn select(mask: M64x2, if_true: Self, if_false: Self) -> Self {

@@ -115,6 +115,10 @@ pub fn perturb(rng: &mut Rng, axis: [f64; 3], theta: f64) -> [f64; 3] {
 pub const U: f64 = 1.0 / 16_777_216.0;
 /// `2^-126`, the smallest positive normal `f32`.
 pub const MIN_NORMAL: f64 = 1.175_494_350_822_287_5e-38;
+/// `1.04·2^-126`: the fast tier's repeated squaring may flush results
+/// below this to `+0` (`shading::pow`: it flushes by the base, which also
+/// catches the normal results below `(1 + 2^-12)^n·2^-126`).
+pub const SQUARING_FLUSH_EDGE: f64 = 1.04 * MIN_NORMAL;
 /// An absolute allowance per operation for results in the subnormal range
 /// (an operation whose exact result is below `2^-126` can be off by half
 /// of `2^-149`; 64 of them is a wide margin for the ~20 operations of a
