@@ -36,6 +36,14 @@
 //!   fast `ε = 1e-5`, `τ = 1e-11`);
 //! - the diffuse term `k_d·i_d·max(N·L, 0)` is within `k_d·i_d·5u`, and the
 //!   total adds `2u` of itself for its two sums.
+//! - Lambert's total with one light for the whole batch, on the backends
+//!   that fuse (`avx2-fma`, `avx512`), is evaluated as
+//!   `max(I_a + N·(k_d·i_d·L), I_a)`: the light scaled once, the ambient
+//!   term seeding the dot product's three multiply-adds, one max (four
+//!   operations per register instead of five). It is within
+//!   `4u·(I_a + k_d·i_d·Σ|Nᵢ·Lᵢ|)` (the scaled light's rounding plus three
+//!   roundings of partial sums that include `I_a`); the other backends
+//!   keep the scalar API's order, bit for bit.
 //!
 //! `D` dominates for large α: at `α = 32` and `c⁺ = 1`, the rounding of the
 //! cosine alone allows `32·21u ≈ 4e-5` relative (typical errors are a tenth
@@ -60,7 +68,7 @@
 
 use crate::brdf::Brdf;
 use crate::error::Error;
-use crate::kernel::Cosines;
+use crate::kernel::{self, Cosines};
 use crate::lane::{InnerLoop, Lane, Pair};
 use crate::light::Light;
 use crate::model::ShadingModel;
@@ -510,6 +518,12 @@ trait ChunkSource<L: Lane>: Copy {
     fn cut(self, len: usize) -> Self;
     /// Prefetches chunk `k` (which may lie past the end).
     fn prefetch(&self, k: usize);
+    /// The direction, if it is the same for every sample (known per type,
+    /// so the test folds away).
+    #[inline(always)]
+    fn uniform(&self) -> Option<[L::Scalar; 3]> {
+        None
+    }
 }
 
 /// The same direction for every sample. It holds the scalar components and
@@ -531,6 +545,10 @@ impl<L: Lane> ChunkSource<L> for Broadcast<L::Scalar> {
     }
     #[inline(always)]
     fn prefetch(&self, _k: usize) {}
+    #[inline(always)]
+    fn uniform(&self) -> Option<[L::Scalar; 3]> {
+        Some(self.0)
+    }
 }
 
 /// Component slices covering the block's chunks (length ≥ chunks·LANES).
@@ -794,6 +812,34 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
         } => {
             let directions = directions.cut(len);
             let (d, s) = model.scaled_powers(diffuse, specular);
+            // Only where mul_add fuses: without FMA the batches keep the
+            // scalar API's evaluation order, bit for bit.
+            let uniform = if M::DIFFUSE_ONLY && !TERMS && L::FUSES_MUL_ADD {
+                ChunkSource::<L>::uniform(&directions)
+            } else {
+                None
+            };
+            if let Some([x, y, z]) = uniform {
+                // One light for every sample, no lobe: the light scaled
+                // once, four operations per chunk (`kernel::diffuse_total_prescaled`).
+                let scaled = SoaVec3::new(L::splat(d * x), L::splat(d * y), L::splat(d * z));
+                for k in 0..chunks {
+                    if stream {
+                        ChunkSource::<L>::prefetch(&normals, k + AHEAD);
+                    }
+                    let total = kernel::diffuse_total_prescaled(normals.chunk(k), scaled, ambient);
+                    let o = k * L::LANES;
+                    if stream {
+                        total.store_stream(&mut first[o..o + L::LANES]);
+                    } else {
+                        total.store(&mut first[o..o + L::LANES]);
+                    }
+                }
+                if stream {
+                    L::stream_fence();
+                }
+                return;
+            }
             let (diffuse, specular) = (L::splat(d), L::splat(s));
             for k in 0..chunks {
                 if stream {

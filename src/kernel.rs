@@ -101,6 +101,29 @@ pub(crate) fn diffuse<L: Lane>(n_dot_l: L, kd_id: L) -> L {
     kd_id * n_dot_l.max0()
 }
 
+/// Lambert's total for a light that is the same for every sample:
+/// `max(I_a + N·(k_d·i_d·L), I_a)`, with `scaled_light = k_d·i_d·L`
+/// multiplied out once per batch.
+///
+/// Equal to `I_a + k_d·i_d·max(N·L, 0)` for `k_d·i_d ≥ 0` in exact
+/// arithmetic, in four operations instead of five: the ambient term seeds
+/// the dot product's chain of multiply-adds, and the clamp of `N·L` at 0
+/// becomes one max against `I_a` (the sum in the operand whose NaN
+/// propagates). The rounding differs: the partial sums include `I_a`, so
+/// the error is within `γ₃·(I_a + k_d·i_d·Σ|Nᵢ·Lᵢ|)` plus `u·k_d·i_d·Σ|Nᵢ·Lᵢ|`
+/// for the scaled light (a few ULP of the result), where the other form's
+/// is about `u·I_a` plus `γ₃` of the diffuse term.
+#[inline(always)]
+pub(crate) fn diffuse_total_prescaled<L: Lane>(
+    n: crate::SoaVec3<L>,
+    scaled_light: crate::SoaVec3<L>,
+    ambient: L,
+) -> L {
+    let sum = L::mul_add(n.x, scaled_light.x, ambient);
+    let sum = L::mul_add(n.y, scaled_light.y, sum);
+    L::mul_add(n.z, scaled_light.z, sum).at_least(ambient)
+}
+
 /// `k_d·i_d·max(N·L, 0) + addend`, the product and sum fusable.
 #[inline(always)]
 pub(crate) fn diffuse_plus<L: Lane>(n_dot_l: L, kd_id: L, addend: L) -> L {

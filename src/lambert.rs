@@ -70,6 +70,8 @@ impl<T: Real> Lambert<T> {
 }
 
 impl<T: Real> ShadingModel<T> for Lambert<T> {
+    const DIFFUSE_ONLY: bool = true;
+
     #[inline]
     fn ambient_coefficient(&self) -> T {
         self.k_a

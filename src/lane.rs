@@ -41,6 +41,8 @@ pub trait Lane:
     type Wide: Lane<Scalar = f64>;
     /// The number of lanes.
     const LANES: usize;
+    /// `true` if [`mul_add`](Self::mul_add) fuses (one rounding).
+    const FUSES_MUL_ADD: bool;
 
     /// Every lane set to `value`.
     #[must_use]
@@ -117,6 +119,12 @@ pub trait Lane:
     /// backend agrees bit for bit).
     #[must_use]
     fn max0(self) -> Self;
+
+    /// Per lane `self` if `self > floor`, else `floor`; a NaN `self` stays
+    /// NaN (x86's `maxps(floor, x)`, as [`max0`](Self::max0) with
+    /// `floor = 0`; every backend agrees bit for bit).
+    #[must_use]
+    fn at_least(self, floor: Self) -> Self;
 
     /// The square root, correctly rounded.
     #[must_use]
@@ -221,6 +229,7 @@ macro_rules! impl_scalar_lane {
             type Mask = bool;
             type Wide = f64;
             const LANES: usize = 1;
+            const FUSES_MUL_ADD: bool = false;
 
             #[inline(always)]
             fn splat(value: $t) -> Self {
@@ -268,6 +277,14 @@ macro_rules! impl_scalar_lane {
             fn max0(self) -> Self {
                 if 0.0 > self {
                     0.0
+                } else {
+                    self
+                }
+            }
+            #[inline(always)]
+            fn at_least(self, floor: Self) -> Self {
+                if floor > self {
+                    floor
                 } else {
                     self
                 }
@@ -383,6 +400,7 @@ impl<L: Lane> Lane for Pair<L> {
     type Mask = PairMask<L::Mask>;
     type Wide = L::Wide;
     const LANES: usize = 2 * L::LANES;
+    const FUSES_MUL_ADD: bool = L::FUSES_MUL_ADD;
 
     #[inline(always)]
     fn splat(value: Self::Scalar) -> Self {
@@ -448,6 +466,10 @@ impl<L: Lane> Lane for Pair<L> {
     #[inline(always)]
     fn max0(self) -> Self {
         Self(self.0.max0(), self.1.max0())
+    }
+    #[inline(always)]
+    fn at_least(self, floor: Self) -> Self {
+        Self(self.0.at_least(floor.0), self.1.at_least(floor.1))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {

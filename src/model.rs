@@ -90,6 +90,13 @@ pub trait ShadingModel<T: Real>: Copy {
         ambient + d + s
     }
 
+    /// `true` if the model's total is `I_a + k_d·i_d·max(N·L, 0)` alone (no
+    /// specular term): batches with one light for every sample then take
+    /// the four-operation form `max(I_a + N·(k_d·i_d·L), I_a)` on lanes
+    /// whose `mul_add` fuses.
+    #[doc(hidden)]
+    const DIFFUSE_ONLY: bool = false;
+
     /// The exponent `α` of the specular lobe (0 for Lambert).
     #[doc(hidden)]
     #[must_use]

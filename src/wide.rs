@@ -131,6 +131,7 @@ macro_rules! portable_lane {
             type Mask = MaskN<$n>;
             type Wide = $wide;
             const LANES: usize = $n;
+            const FUSES_MUL_ADD: bool = false;
 
             #[inline(always)]
             fn splat(value: $t) -> Self {
@@ -173,6 +174,10 @@ macro_rules! portable_lane {
             #[inline(always)]
             fn max0(self) -> Self {
                 self.map(<$t as Lane>::max0)
+            }
+            #[inline(always)]
+            fn at_least(self, floor: Self) -> Self {
+                self.zip(floor, <$t as Lane>::at_least)
             }
             #[inline(always)]
             fn sqrt(self) -> Self {
@@ -388,6 +393,7 @@ impl Lane for F32x16 {
     type Mask = MaskN<16>;
     type Wide = F64x8;
     const LANES: usize = 16;
+    const FUSES_MUL_ADD: bool = false;
 
     #[inline(always)]
     fn splat(value: f32) -> Self {
@@ -436,6 +442,10 @@ impl Lane for F32x16 {
     #[inline(always)]
     fn max0(self) -> Self {
         self.both(F32x8::max0)
+    }
+    #[inline(always)]
+    fn at_least(self, floor: Self) -> Self {
+        self.both2(floor, F32x8::at_least)
     }
     #[inline(always)]
     fn sqrt(self) -> Self {

@@ -113,6 +113,7 @@ impl Lane for F32x8 {
     /// The two `f64` halves as one [`Pair`], so their work interleaves.
     type Wide = Pair<F64x4>;
     const LANES: usize = 8;
+    const FUSES_MUL_ADD: bool = true;
 
     #[inline(always)]
     fn splat(value: f32) -> Self {
@@ -190,6 +191,10 @@ impl Lane for F32x8 {
     #[inline(always)]
     fn max0(self) -> Self {
         avx2!(Self(_mm256_max_ps(_mm256_setzero_ps(), self.0)))
+    }
+    #[inline(always)]
+    fn at_least(self, floor: Self) -> Self {
+        avx2!(Self(_mm256_max_ps(floor.0, self.0)))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
@@ -270,6 +275,7 @@ impl Lane for F64x4 {
     type Mask = M64x4;
     type Wide = F64x4;
     const LANES: usize = 4;
+    const FUSES_MUL_ADD: bool = true;
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
@@ -347,6 +353,10 @@ impl Lane for F64x4 {
     #[inline(always)]
     fn max0(self) -> Self {
         avx2!(Self(_mm256_max_pd(_mm256_setzero_pd(), self.0)))
+    }
+    #[inline(always)]
+    fn at_least(self, floor: Self) -> Self {
+        avx2!(Self(_mm256_max_pd(floor.0, self.0)))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {

@@ -126,6 +126,7 @@ impl Lane for F32x16 {
     /// The two `f64` halves as one [`Pair`], so their work interleaves.
     type Wide = Pair<F64x8>;
     const LANES: usize = 16;
+    const FUSES_MUL_ADD: bool = true;
 
     #[inline(always)]
     fn splat(value: f32) -> Self {
@@ -203,6 +204,10 @@ impl Lane for F32x16 {
     #[inline(always)]
     fn max0(self) -> Self {
         avx512!(Self(_mm512_max_ps(_mm512_setzero_ps(), self.0)))
+    }
+    #[inline(always)]
+    fn at_least(self, floor: Self) -> Self {
+        avx512!(Self(_mm512_max_ps(floor.0, self.0)))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
@@ -288,6 +293,7 @@ impl Lane for F64x8 {
     type Mask = M8;
     type Wide = F64x8;
     const LANES: usize = 8;
+    const FUSES_MUL_ADD: bool = true;
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
@@ -365,6 +371,10 @@ impl Lane for F64x8 {
     #[inline(always)]
     fn max0(self) -> Self {
         avx512!(Self(_mm512_max_pd(_mm512_setzero_pd(), self.0)))
+    }
+    #[inline(always)]
+    fn at_least(self, floor: Self) -> Self {
+        avx512!(Self(_mm512_max_pd(floor.0, self.0)))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {

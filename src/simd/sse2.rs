@@ -91,6 +91,7 @@ impl Lane for F32x4 {
     /// The two `f64` halves as one [`Pair`], so their work interleaves.
     type Wide = Pair<F64x2>;
     const LANES: usize = 4;
+    const FUSES_MUL_ADD: bool = false;
 
     #[inline(always)]
     fn splat(value: f32) -> Self {
@@ -172,6 +173,10 @@ impl Lane for F32x4 {
         sse2!(Self(_mm_max_ps(_mm_setzero_ps(), self.0)))
     }
     #[inline(always)]
+    fn at_least(self, floor: Self) -> Self {
+        sse2!(Self(_mm_max_ps(floor.0, self.0)))
+    }
+    #[inline(always)]
     fn sqrt(self) -> Self {
         sse2!(Self(_mm_sqrt_ps(self.0)))
     }
@@ -239,6 +244,7 @@ impl Lane for F64x2 {
     type Mask = M64x2;
     type Wide = F64x2;
     const LANES: usize = 2;
+    const FUSES_MUL_ADD: bool = false;
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
@@ -317,6 +323,10 @@ impl Lane for F64x2 {
     #[inline(always)]
     fn max0(self) -> Self {
         sse2!(Self(_mm_max_pd(_mm_setzero_pd(), self.0)))
+    }
+    #[inline(always)]
+    fn at_least(self, floor: Self) -> Self {
+        sse2!(Self(_mm_max_pd(floor.0, self.0)))
     }
     #[inline(always)]
     fn sqrt(self) -> Self {

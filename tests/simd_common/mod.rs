@@ -913,6 +913,30 @@ impl Fmt {
         }
     }
 
+    /// `a` if `a > floor`, else `floor`; a NaN `a` stays NaN (x86's
+    /// `maxps(floor, a)`, `Lane::at_least`).
+    pub fn at_least(&self, a: Val, floor: Val) -> Val {
+        if a.unknown || floor.unknown {
+            return Val::unknown();
+        }
+        if a.special() || floor.special() {
+            // maxps returns its second operand `a` if either is NaN.
+            let x = if a.x.is_nan() || floor.x.is_nan() || a.x > floor.x {
+                a.x
+            } else {
+                floor.x
+            };
+            return special_result(x, &[a, floor]);
+        }
+        Val {
+            x: a.x.max(floor.x),
+            lo: a.lo.max(floor.lo),
+            hi: a.hi.max(floor.hi),
+            unknown: false,
+            lenient: a.lenient || floor.lenient,
+        }
+    }
+
     /// The computed `a ≤ 0` (false for NaN).
     pub fn le_zero(&self, ch: &mut Chooser, a: Val) -> bool {
         if a.unknown {
@@ -1171,10 +1195,68 @@ impl Fmt {
                 Quantity::Specular => s,
                 Quantity::Total => {
                     let amb = self.mul(Val::point(m.k_a), Val::point(ambient));
-                    self.add(self.add(amb, d), s)
+                    let total = self.add(self.add(amb, d), s);
+                    match (m.lobe, lights) {
+                        // Lambert with one light uniform over the batch takes
+                        // the other evaluation order; both are accepted for
+                        // any single light.
+                        (Lobe::None, [light]) => {
+                            either_order(ch, total, self.diffuse_total_prescaled(m, amb, n, light))
+                        }
+                        _ => total,
+                    }
                 }
             }
         })
+    }
+}
+
+impl Fmt {
+    /// Lambert's total with the light scaled first, as the batches evaluate
+    /// it for a light uniform over the batch (`kernel::diffuse_total_prescaled`):
+    /// `max(I_a + N·(k_d·i_d·L), I_a)`, the dot product's chain seeded with
+    /// `I_a`. Equal to `I_a + k_d·i_d·max(N·L, 0)` in exact arithmetic;
+    /// rounded in its own order.
+    fn diffuse_total_prescaled(
+        &self,
+        m: &Material,
+        amb: Val,
+        n: [f64; 3],
+        light: &RefLight,
+    ) -> Val {
+        let kd_id = self.mul(Val::point(m.k_d), Val::point(light.diffuse));
+        let scaled = light.dir.map(|c| self.mul(kd_id, Val::input(c)));
+        let mut sum = amb;
+        for i in 0..3 {
+            sum = self.mul_add(Val::input(n[i]), scaled[i], sum);
+        }
+        self.at_least(sum, amb)
+    }
+}
+
+/// A value either of two evaluation orders of the same formula can give.
+/// Both finite: the hull of the two intervals (the exact value is the
+/// first's). Otherwise (a special value from NaN or infinite inputs, or an
+/// overflow, in either order) both outcomes are allowed, the first as the
+/// primary one: e.g. for an infinite normal and `k_d = 0` one order clamps
+/// `N·L = −∞` to 0 (`I_a`) where the other forms `−∞·0 = NaN`, and both
+/// are IEEE arithmetic of the formula.
+fn either_order(ch: &mut Chooser, a: Val, b: Val) -> Val {
+    let same_special = a.special() && b.special() && (a.x.is_nan() && b.x.is_nan() || a.x == b.x);
+    if same_special && !a.unknown && !b.unknown {
+        return Val {
+            lenient: a.lenient || b.lenient,
+            ..a
+        };
+    }
+    if a.unknown || a.special() || b.unknown || b.special() {
+        return if ch.decide(true, true) { a } else { b };
+    }
+    Val {
+        lo: a.lo.min(b.lo),
+        hi: a.hi.max(b.hi),
+        lenient: a.lenient || b.lenient,
+        ..a
     }
 }
 
