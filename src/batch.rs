@@ -24,9 +24,13 @@
 //!
 //! - the computed cosine is within `e` of `c`: `e = 21u` for Phong's
 //!   `R·V = 2(N·L)(N·V) − L·V` (three dot products of `γ₃ ≤ 3u` each, the
-//!   product and the difference), `e = 9u` for Blinn-Phong's
-//!   `N·H = N·(L+V)/|L+V|` (the rounded sum, two dot products, a square
-//!   root and a quotient, all relative to `|L+V|`);
+//!   product and the difference);
+//! - Blinn-Phong raises `b = (c⁺)²`, computed as
+//!   `max(N·(L+V), 0)²/|L+V|²`, to `α/2` (one division, no square root):
+//!   the computed `b` is within `e_b = 2·c⁺·e + e² + 7u·(c⁺ + e)²` of
+//!   `(c⁺)²` with `e = 4u` (the rounded sum `L + V` and the dot product
+//!   `N·(L+V)`, relative to `|L+V|`; `7u`: `|L+V|²`, the square and the
+//!   quotient); below, read `(b, e_b, α/2)` for `(c⁺, e, α)`;
 //! - so the specular term `k_s·i_s·(c⁺)^α` is within
 //!   `k_s·i_s·(D + (c⁺ + e)^α·(ε + 3u) + τ)`, where `D` is the cosine's
 //!   error carried through `x^α`: `α·(c⁺ + e)^(α−1)·e` for `α ≥ 1`, and

@@ -12,13 +12,18 @@ glossy_model!(
     /// `H = normalize(L + V)` and the specular term `0` where `N·L ≤ 0` or
     /// `L = −V`.
     ///
-    /// `N·H` is computed as `N·(L+V)/|L+V|` from the vector `L + V` (equal
-    /// to `(N·L + N·V)/sqrt(2 + 2 L·V)` for unit vectors, without that
-    /// form's cancellation near `L = −V`). At matched highlights
-    /// Blinn-Phong's `α` is about 4 times Phong's. Evaluate it through
-    /// [`ShadingModel`], whose docs give the outcome of bad inputs.
+    /// The lobe is computed as `b^(α/2)` with `b = max(N·H, 0)² =
+    /// max(N·(L+V), 0)²/|L+V|²`, from the vector `L + V` (equal to
+    /// `(N·L + N·V)²/(2 + 2 L·V)` for unit vectors, without that form's
+    /// cancellation near `L = −V`): one division and no square root, which
+    /// in batches was most of Blinn-Phong's cost over Phong. At matched
+    /// highlights Blinn-Phong's `α` is about 4 times Phong's. Evaluate it
+    /// through [`ShadingModel`], whose docs give the outcome of bad inputs.
     ///
-    /// Error: as [`Phong`], with `c = N·H` (≤ 5 ULP absolute).
+    /// Error: the specular term is within `2 + 1` ULP of `k_s·i_s·b^(α/2)`
+    /// for the computed `b`, which is within `2·c⁺·4u + (4u)² + 7u·(c⁺ +
+    /// 4u)²` of `(c⁺)²` (`u = 2^−24`, `c⁺ = max(N·H, 0)`; see
+    /// [`crate::batch`]'s accuracy section).
     ///
     /// ```
     /// use shading::{BlinnPhong, Light, ShadingModel, Vec3};
@@ -30,5 +35,6 @@ glossy_model!(
     /// # Ok::<(), shading::Error>(())
     /// ```
     BlinnPhong,
-    kernel::n_dot_h
+    kernel::n_dot_h_squared,
+    kernel::blinn_phong_exponent
 );

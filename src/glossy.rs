@@ -6,10 +6,11 @@
 //! their parameters and validation here.
 
 /// Defines a glossy model type: its parameters, validation, getters and
-/// its [`ShadingModel`] implementation with the given lobe cosine (a
-/// function of the [`Cosines`](crate::Cosines)).
+/// its [`ShadingModel`] implementation with the given lobe base (a
+/// function of the [`Cosines`](crate::Cosines)) and the exponent it is
+/// raised to (a function of the shininess `α`).
 macro_rules! glossy_model {
-    ($(#[$doc:meta])* $name:ident, $lobe_cos:path) => {
+    ($(#[$doc:meta])* $name:ident, $lobe_cos:path, $lobe_exponent:path) => {
         $(#[$doc])*
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct $name<T: $crate::Real = f32> {
@@ -88,7 +89,7 @@ macro_rules! glossy_model {
 
             #[inline]
             fn lobe_exponent(&self) -> T {
-                self.shininess
+                $lobe_exponent(self.shininess)
             }
 
             #[inline(always)]
@@ -104,7 +105,7 @@ macro_rules! glossy_model {
                     c.n_dot_l,
                     $lobe_cos(c),
                     scaled_specular,
-                    self.shininess,
+                    self.lobe_exponent(),
                     pow,
                     $crate::kernel::diffuse_plus(c.n_dot_l, scaled_diffuse, ambient),
                 )
@@ -124,7 +125,7 @@ macro_rules! glossy_model {
                         c.n_dot_l,
                         $lobe_cos(c),
                         scaled_specular,
-                        self.shininess,
+                        self.lobe_exponent(),
                         pow,
                     ),
                 )

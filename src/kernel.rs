@@ -95,6 +95,42 @@ pub(crate) fn n_dot_h<L: Lane>(c: Cosines<L>) -> L {
     L::select(c.half_sum_len2.le(zero), zero, n_dot_h)
 }
 
+/// Blinn-Phong's lobe base `(N·H)⁺² = N·(L+V)·max(N·(L+V), 0) / |L+V|²`
+/// (`−0` where `N·(L+V) < 0`), which the
+/// model raises to `α/2` ([`blinn_phong_exponent`]); `0` where `L = −V`.
+///
+/// One correctly rounded division instead of a square root and a division:
+/// the divider's throughput (a `sqrt` and a `div` per register, ~20 cycles
+/// on the AVX-512 machine of `BENCHMARKS.md`) was most of what Blinn-Phong
+/// cost over Phong. Rounding: `b` is within `2·c⁺·e_s + e_s² + 7u·c⁺²` of
+/// `c⁺²` for the error `e_s ≤ 4u` of `N·(L+V)/|L+V|` (the rounded sum and
+/// a dot product), `5u` of `|L+V|²` and one rounding each for the square
+/// and the quotient. Through `b^(α/2)` that is a relative error of about
+/// `α·(4u/c⁺ + 3.5u)`, against `α·9u/c⁺` for `N·H` rounded through the
+/// square root (see [`crate::batch`]'s accuracy section).
+#[inline(always)]
+pub(crate) fn n_dot_h_squared<L: Lane>(c: Cosines<L>) -> L {
+    let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
+    // `s·max(s, 0)`, not `max(s, 0)²`: a sum of `−∞` stays visible (NaN),
+    // as the documented outcome of an infinite direction requires.
+    let s = c.n_dot_half_sum;
+    let b = (s * s.max0()) / c.half_sum_len2;
+    L::select(c.half_sum_len2.le(zero), zero, b)
+}
+
+/// The exponent of Phong's lobe base `R·V`: `α` itself.
+#[inline(always)]
+pub(crate) fn phong_exponent<T: crate::Real>(alpha: T) -> T {
+    alpha
+}
+
+/// The exponent of Blinn-Phong's lobe base `(N·H)²`: `α/2` (exact for
+/// normal `α`).
+#[inline(always)]
+pub(crate) fn blinn_phong_exponent<T: crate::Real>(alpha: T) -> T {
+    alpha * T::HALF
+}
+
 /// Lambert's diffuse term `k_d·i_d·max(N·L, 0)`, with `kd_id = k_d·i_d`.
 #[inline(always)]
 pub(crate) fn diffuse<L: Lane>(n_dot_l: L, kd_id: L) -> L {

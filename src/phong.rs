@@ -31,5 +31,6 @@ glossy_model!(
     /// # Ok::<(), shading::Error>(())
     /// ```
     Phong,
-    kernel::r_dot_v
+    kernel::r_dot_v,
+    kernel::phong_exponent
 );

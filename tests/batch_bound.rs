@@ -26,11 +26,13 @@ enum Lobe {
 }
 
 impl Lobe {
-    /// The documented bound of the computed cosine's error, in units of `u`.
+    /// The documented bound of the computed cosine's error: `21u` for
+    /// Phong's `R·V`; `4u` for Blinn-Phong's `N·(L+V)/|L+V|`, which enters
+    /// through the squared base (`specular_bound_blinn`).
     fn cosine_error(self) -> f64 {
         match self {
             Lobe::Phong => 21.0 * U,
-            Lobe::BlinnPhong => 9.0 * U,
+            Lobe::BlinnPhong => 4.0 * U,
         }
     }
 
@@ -66,6 +68,15 @@ fn specular_bound(c: f64, alpha: f64, e: f64, tier: PowTier) -> f64 {
         (alpha * (c_plus - e).max(0.0).powf(alpha - 1.0) * e).min(e.powf(alpha))
     };
     f64::from(K_S) * (carried + (c_plus + e).powf(alpha) * (eps + 3.0 * U) + tau)
+}
+
+/// Blinn-Phong's documented bound: its base `b = (c⁺)²` is within
+/// `e_b = 2·c⁺·e + e² + 7u·(c⁺ + e)²` and raised to `α/2`, so the
+/// specular bound with `(b, α/2, e_b)` in place of `(c, α, e)`.
+fn specular_bound_blinn(c: f64, alpha: f64, e: f64, tier: PowTier) -> f64 {
+    let c_plus = c.max(0.0);
+    let e_b = 2.0 * c_plus * e + e * e + 7.0 * U * (c_plus + e).powi(2);
+    specular_bound(c_plus * c_plus, alpha / 2.0, e_b, tier)
 }
 
 struct Inputs {
@@ -165,10 +176,12 @@ fn check(lobe: Lobe, alpha: f32, tier: PowTier, backend: Option<Backend>, inputs
         } else {
             0.0
         };
-        let bound = if n_dot_l > 0.0 {
-            specular_bound(c, alpha64, e, tier)
-        } else {
+        let bound = if n_dot_l <= 0.0 {
             0.0
+        } else if matches!(lobe, Lobe::BlinnPhong) {
+            specular_bound_blinn(c, alpha64, e, tier)
+        } else {
+            specular_bound(c, alpha64, e, tier)
         };
         let error = (f64::from(specular[i]) - exact).abs();
         assert!(

@@ -1073,6 +1073,17 @@ pub fn n_dot_h<T: Real>(c: &Cos) -> f64 {
     }
 }
 
+/// Blinn-Phong's lobe base `N·(L+V)·max(N·(L+V), 0)/|L+V|²` (`(N·H)⁺²`,
+/// which the intensity model raises to `α/2`; the product keeps a NaN or
+/// `−∞` sum visible), 0 where `L + V = 0`.
+pub fn n_dot_h_squared<T: Real>(c: &Cos) -> f64 {
+    if c.h2 <= 0.0 {
+        0.0
+    } else {
+        r::<T>(r::<T>(c.nh_sum * max0(c.nh_sum)) / c.h2)
+    }
+}
+
 /// `x^α` of the lobe for `x = max(cos, 0)`: NaN for a NaN or infinite `x`
 /// (documented: such a cosine makes the lobe NaN, also for `α = 0`), else
 /// `x^α` with `x⁰ = 1`, rounded.
@@ -1123,15 +1134,15 @@ impl RefLight {
 /// `k_s·i_s·max(c, 0)^α`, the latter 0 where `N·L ≤ 0`.
 pub fn light_terms<T: Real>(m: &ModelSpec, c: &Cos, i_d: f64, i_s: f64) -> (f64, f64) {
     let diffuse = r::<T>(r::<T>(m.k_d * i_d) * max0(c.nl));
-    let lobe_cos = match m.kind {
+    let (lobe_cos, alpha) = match m.kind {
         Kind::Lambert => return (diffuse, 0.0),
-        Kind::Phong => r_dot_v::<T>(c),
-        Kind::BlinnPhong => n_dot_h::<T>(c),
+        Kind::Phong => (r_dot_v::<T>(c), m.alpha),
+        Kind::BlinnPhong => (n_dot_h_squared::<T>(c), m.alpha / 2.0),
     };
     let specular = if c.nl <= 0.0 {
         0.0
     } else {
-        r::<T>(r::<T>(m.k_s * i_s) * lobe_pow::<T>(max0(lobe_cos), m.alpha))
+        r::<T>(r::<T>(m.k_s * i_s) * lobe_pow::<T>(max0(lobe_cos), alpha))
     };
     (diffuse, specular)
 }

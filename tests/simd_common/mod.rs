@@ -1124,6 +1124,30 @@ impl Fmt {
         self.div(n_dot_sum, self.sqrt(h2))
     }
 
+    /// Blinn-Phong's lobe base `(N·H)⁺² = N·(L+V)·max(N·(L+V), 0)/|L+V|²` (the
+    /// intensity model raises it to `α/2`), from the rounded sum `L + V`;
+    /// `0` where `|L+V|² ≤ 0`.
+    pub fn n_dot_h_squared(&self, ch: &mut Chooser, n: [f64; 3], l: [f64; 3], v: [f64; 3]) -> Val {
+        let h = [0, 1, 2].map(|i| self.add(Val::input(l[i]), Val::input(v[i])));
+        let h2 = self.len2_vals(h);
+        if self.le_zero(ch, h2) {
+            return Val::point(0.0);
+        }
+        let mut h2 = h2;
+        if !h2.unknown && !h2.special() && h2.lo < self.min_sub {
+            // A positive computed |h|² is at least the smallest subnormal.
+            let min = self.min_sub;
+            if h2.hi < min {
+                return Val::point(0.0);
+            }
+            h2.lo = min;
+            h2.x = h2.x.clamp(h2.lo, h2.hi);
+        }
+        // `s·max(s, 0)`, as the kernel: a sum of `−∞` gives NaN.
+        let s = self.dot_vals(n.map(Val::input), h);
+        self.div(self.mul(s, self.max0(s)), h2)
+    }
+
     /// `k_s·i_s·max(cos, 0)^α`, 0 where `N·L ≤ 0`.
     fn lobe(
         &self,
@@ -1164,8 +1188,8 @@ impl Fmt {
                 self.lobe(ch, pow, a, rv, ks_is, m.alpha)
             }
             Lobe::Blinn => {
-                let nh = self.n_dot_h(ch, n, l, v);
-                self.lobe(ch, pow, a, nh, ks_is, m.alpha)
+                let base = self.n_dot_h_squared(ch, n, l, v);
+                self.lobe(ch, pow, a, base, ks_is, m.alpha * 0.5)
             }
         };
         (diffuse, specular)
