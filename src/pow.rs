@@ -36,13 +36,15 @@
 //! - accurate tier: the same steps on two `f64` registers (13 + 7
 //!   polynomial terms each) plus 4 conversions: ~2.5x the fast tier's work.
 //!
-//! The instructions are cheap; the dependency chain is not. One register's
-//! way from its loads to its store is ~100 cycles of latency (the dot
-//! products ~16, `pow` the rest), and the scheduler holds only about a
-//! hundred waiting instructions, so only two or three registers are ever
-//! in flight: the time per register is roughly chain latency × instructions
-//! per register ÷ scheduler size, not the instruction count ÷ 2 FMA ports
-//! (which would be ~4x less). Hence three choices:
+//! Each register's chain from its loads to its store is long (~100 cycles
+//! of latency: the dot products ~16, `pow` the rest), so a single register
+//! at a time would leave the two FMA ports mostly idle. With the choices
+//! below the kernels run close to the ports' throughput instead: measured
+//! (fourth session, 1 Ki samples, minimum of repeated calls) the fast tier
+//! at α = 37.5 takes ~31 cycles per register for ~60 vector instructions,
+//! the rest of Phong alone (α = 1) ~14 cycles for ~24, on a CPU that issues
+//! two 512-bit FMAs per cycle. What is left to gain is fewer instructions.
+//! The three choices:
 //!
 //! - the batch driver runs the kernels on [`Pair`](crate::Pair) lanes, two
 //!   registers (four in the fast tier) whose instructions interleave op by
@@ -55,8 +57,10 @@
 //!   instead (α = 32: 5), about half the fast tier's time.
 //!
 //! What would go further: a table-driven `log2` (16 sub-intervals of the
-//! mantissa looked up with one permute, then a degree-3 polynomial) would
-//! cut both the instructions and the chain of step 2 by about half.
+//! mantissa looked up with one permute, then a degree-3 polynomial; the
+//! table's `log2` values exact to ~2^-37 by Gal's method, so that `x` just
+//! below 1 keeps its relative accuracy) would cut step 2 from ~17
+//! instructions to ~11.
 //! `BENCHMARKS.md` has the measured table.
 //!
 //! # Special cases (both tiers, every backend)
