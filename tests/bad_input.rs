@@ -1477,6 +1477,24 @@ where
         },
         |x| vec![x.max0()],
     );
+    // at_least(¼): the larger of the two; a NaN self stays NaN.
+    lane_cells::<L>(
+        t,
+        &col("at_least(self)"),
+        0.5,
+        with(specials(), &[(Row::AtLimit, 0.25), (Row::PastLimit, -1.0)]),
+        vec![Check::Exact(0.5)],
+        |row, x| {
+            vec![match row {
+                Row::Nan => Check::Nan,
+                Row::PosInf => Check::PosInf,
+                Row::Max => Check::Exact(x),
+                _ if x > 0.25 => Check::Exact(x),
+                _ => Check::Exact(0.25),
+            }]
+        },
+        |x| vec![x.at_least(L::splat(<S<L> as Real>::from_f64(0.25)))],
+    );
     // sqrt: IEEE, correctly rounded.
     lane_cells::<L>(
         t,
