@@ -125,10 +125,17 @@ pub(crate) fn phong_exponent<T: crate::Real>(alpha: T) -> T {
 }
 
 /// The exponent of Blinn-Phong's lobe base `(N·H)²`: `α/2` (exact for
-/// normal `α`).
+/// normal `α`). The smallest subnormal `α` keeps itself rather than
+/// halving to 0: `0^0 = 1` where `0^α = 0` (any `x > 0` gives 1 with either
+/// exponent that small).
 #[inline(always)]
 pub(crate) fn blinn_phong_exponent<T: crate::Real>(alpha: T) -> T {
-    alpha * T::HALF
+    let half = alpha * T::HALF;
+    if half == T::ZERO && alpha > T::ZERO {
+        alpha
+    } else {
+        half
+    }
 }
 
 /// Lambert's diffuse term `k_d·i_d·max(N·L, 0)`, with `kd_id = k_d·i_d`.
