@@ -823,6 +823,19 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
             } else {
                 None
             };
+            // Chunk `k`'s total, streamed past the caches. A macro, not a
+            // closure: closures would not inherit the backends' target
+            // features.
+            macro_rules! store_total {
+                ($total:expr, $k:expr) => {{
+                    let out = &mut first[$k * L::LANES..($k + 1) * L::LANES];
+                    if stream {
+                        $total.store_stream(out);
+                    } else {
+                        $total.store(out);
+                    }
+                }};
+            }
             if let Some([x, y, z]) = uniform {
                 // One light for every sample, no lobe: the light scaled
                 // once, four operations per chunk (`kernel::diffuse_total_prescaled`).
@@ -832,36 +845,23 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                         ChunkSource::<L>::prefetch(&normals, k + AHEAD);
                     }
                     let total = kernel::diffuse_total_prescaled(normals.chunk(k), scaled, ambient);
-                    let o = k * L::LANES;
+                    store_total!(total, k);
+                }
+            } else {
+                let (diffuse, specular) = (L::splat(d), L::splat(s));
+                for k in 0..chunks {
                     if stream {
-                        total.store_stream(&mut first[o..o + L::LANES]);
-                    } else {
-                        total.store(&mut first[o..o + L::LANES]);
+                        ChunkSource::<L>::prefetch(&normals, k + AHEAD);
+                        view.prefetch(k + AHEAD);
+                        directions.prefetch(k + AHEAD);
                     }
-                }
-                if stream {
-                    L::stream_fence();
-                }
-                return;
-            }
-            let (diffuse, specular) = (L::splat(d), L::splat(s));
-            for k in 0..chunks {
-                if stream {
-                    ChunkSource::<L>::prefetch(&normals, k + AHEAD);
-                    view.prefetch(k + AHEAD);
-                    directions.prefetch(k + AHEAD);
-                }
-                let c = normals.chunk(k).cosines(directions.chunk(k), view.chunk(k));
-                if TERMS {
-                    let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
-                    put::<L, TERMS>(first, second, k, ambient, d, s);
-                } else {
-                    let o = k * L::LANES;
-                    let total = model.light_total_with(c, ambient, diffuse, specular, pow);
-                    if stream {
-                        total.store_stream(&mut first[o..o + L::LANES]);
+                    let c = normals.chunk(k).cosines(directions.chunk(k), view.chunk(k));
+                    if TERMS {
+                        let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
+                        put::<L, TERMS>(first, second, k, ambient, d, s);
                     } else {
-                        total.store(&mut first[o..o + L::LANES]);
+                        let total = model.light_total_with(c, ambient, diffuse, specular, pow);
+                        store_total!(total, k);
                     }
                 }
             }

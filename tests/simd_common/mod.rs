@@ -1101,25 +1101,33 @@ impl Fmt {
         self.mul_add(self.double(a), b, self.neg(c))
     }
 
-    /// `N·H` with `H = normalize(L + V)` (REFERENCE.md), as
-    /// `N·(L+V) / sqrt(|L+V|²)` from the rounded sum `L + V`; `0` where
-    /// `|L+V|² ≤ 0` (no bisector).
-    pub fn n_dot_h(&self, ch: &mut Chooser, n: [f64; 3], l: [f64; 3], v: [f64; 3]) -> Val {
+    /// The rounded sum `L + V` and its computed `|L+V|² > 0`; `None` where
+    /// the kernels see `|L+V|² ≤ 0` (no bisector: the lobe is 0).
+    fn half_sum(&self, ch: &mut Chooser, l: [f64; 3], v: [f64; 3]) -> Option<([Val; 3], Val)> {
         let h = [0, 1, 2].map(|i| self.add(Val::input(l[i]), Val::input(v[i])));
-        let h2 = self.len2_vals(h);
+        let mut h2 = self.len2_vals(h);
         if self.le_zero(ch, h2) {
-            return Val::point(0.0);
+            return None;
         }
-        let mut h2 = h2;
         if !h2.unknown && !h2.special() && h2.lo < self.min_sub {
             // A positive computed |h|² is at least the smallest subnormal.
             let min = self.min_sub;
             if h2.hi < min {
-                return Val::point(0.0);
+                return None;
             }
             h2.lo = min;
             h2.x = h2.x.clamp(h2.lo, h2.hi);
         }
+        Some((h, h2))
+    }
+
+    /// `N·H` with `H = normalize(L + V)` (REFERENCE.md), as
+    /// `N·(L+V) / sqrt(|L+V|²)` from the rounded sum `L + V`; `0` where
+    /// `|L+V|² ≤ 0` (no bisector).
+    pub fn n_dot_h(&self, ch: &mut Chooser, n: [f64; 3], l: [f64; 3], v: [f64; 3]) -> Val {
+        let Some((h, h2)) = self.half_sum(ch, l, v) else {
+            return Val::point(0.0);
+        };
         let n_dot_sum = self.dot_vals(n.map(Val::input), h);
         self.div(n_dot_sum, self.sqrt(h2))
     }
@@ -1128,21 +1136,9 @@ impl Fmt {
     /// intensity model raises it to `α/2`), from the rounded sum `L + V`;
     /// `0` where `|L+V|² ≤ 0`.
     pub fn n_dot_h_squared(&self, ch: &mut Chooser, n: [f64; 3], l: [f64; 3], v: [f64; 3]) -> Val {
-        let h = [0, 1, 2].map(|i| self.add(Val::input(l[i]), Val::input(v[i])));
-        let h2 = self.len2_vals(h);
-        if self.le_zero(ch, h2) {
+        let Some((h, h2)) = self.half_sum(ch, l, v) else {
             return Val::point(0.0);
-        }
-        let mut h2 = h2;
-        if !h2.unknown && !h2.special() && h2.lo < self.min_sub {
-            // A positive computed |h|² is at least the smallest subnormal.
-            let min = self.min_sub;
-            if h2.hi < min {
-                return Val::point(0.0);
-            }
-            h2.lo = min;
-            h2.x = h2.x.clamp(h2.lo, h2.hi);
-        }
+        };
         // `s·max(s, 0)`, as the kernel: a sum of `−∞` gives NaN.
         let s = self.dot_vals(n.map(Val::input), h);
         self.div(self.mul(s, self.max0(s)), h2)
