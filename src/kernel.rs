@@ -173,11 +173,18 @@ pub(crate) fn diffuse_plus<L: Lane>(n_dot_l: L, kd_id: L, addend: L) -> L {
     L::mul_add(kd_id, n_dot_l.max0(), addend)
 }
 
-/// `max(cos, 0)^α`, NaN for a NaN or infinite cosine (`x − x` added:
-/// `pow` alone gives `x^0 = 1` for NaN and `(+∞)^α = +∞`).
+/// `max(cos, 0)^α`, NaN for a NaN cosine: `pow` gives NaN itself for
+/// `α > 0` (and `(+∞)^α = +∞`); for `α = 0`, where `pow` gives 1, `x − x` is
+/// added, so a NaN or infinite cosine gives NaN. A branch on the batch's
+/// `α`, not two operations per register.
 #[inline(always)]
 fn lobe_power<L: Lane>(x: L, alpha: L::Scalar, pow: impl PowFn<L::Scalar>) -> L {
-    pow.pow(x, alpha) + nan_or_zero(x)
+    if alpha == <L::Scalar as crate::Real>::ZERO {
+        // `x^0 = 1` would hide a NaN or infinite cosine.
+        pow.pow(x, alpha) + nan_or_zero(x)
+    } else {
+        pow.pow(x, alpha)
+    }
 }
 
 /// A specular lobe `ks_is·max(cos, 0)^α`, zero where `N·L ≤ 0` (no highlight

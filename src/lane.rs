@@ -169,6 +169,78 @@ pub trait Lane:
     #[must_use]
     fn scale_pow2(self, k: Self) -> Self;
 
+    /// `(e, m)` with `|self| = m·2^e` exactly, `m ∈ [1, 2)` and `e`
+    /// integral, for every finite nonzero `self` (subnormals included, the
+    /// sign dropped); `(−∞, 1)` for ±0 and `(+∞, 1)` for ±∞; NaN gives a NaN
+    /// `e` (`m` unspecified).
+    ///
+    /// AVX-512's `getexp` and `getmant`; the default builds the same bits
+    /// from [`exponent_mantissa`](Self::exponent_mantissa), subnormals
+    /// pre-scaled by `2^(p+1)`.
+    #[must_use]
+    #[inline(always)]
+    fn frexp(self) -> (Self, Self) {
+        let zero = Self::splat(<Self::Scalar as Real>::ZERO);
+        let one = Self::splat(<Self::Scalar as Real>::ONE);
+        let infinity = Self::splat(<Self::Scalar as Real>::INFINITY);
+        let shift = Self::splat(<Self::Scalar as Real>::SUBNORMAL_SCALE_LOG2);
+        // |self|, a NaN kept (`at_least` returns a NaN `self`); −0 stays −0,
+        // which the zero case below covers.
+        let magnitude = self.at_least(zero - self);
+        let tiny = magnitude.lt(Self::splat(<Self::Scalar as Real>::MIN_POSITIVE));
+        let scaled = Self::select(tiny, magnitude * one.scale_pow2(shift), magnitude);
+        let (e, m) = scaled.exponent_mantissa();
+        let e = Self::select(tiny, e - shift, e);
+        let is_zero = magnitude.le(zero);
+        let e = Self::select(is_zero, zero - infinity, e);
+        let m = Self::select(is_zero, one, m);
+        // ±∞ and NaN: `e` is the magnitude itself; the mantissa bits of ∞
+        // are 0, so `m` is already 1 there.
+        (Self::select(magnitude.not_lt(infinity), magnitude, e), m)
+    }
+
+    /// `self·2^⌊n⌋`, rounded once (`±∞` past the largest finite value, a
+    /// subnormal or 0 below the smallest normal), for `self ∈ [½, 2)` and
+    /// any `n` but NaN; `+∞` for `n = +∞` and a NaN `self` (as `scalef`);
+    /// unspecified otherwise.
+    ///
+    /// AVX-512's `scalef`; the default clamps `⌊n⌋` to where the result is
+    /// 0 or ±∞ anyway and multiplies by two normal powers of two (the first
+    /// product exact, the second rounding once), so both agree bit for bit.
+    #[must_use]
+    #[inline(always)]
+    fn scale_pow2_floor(self, n: Self) -> Self {
+        let n_in = n;
+        let zero = Self::splat(<Self::Scalar as Real>::ZERO);
+        let one = Self::splat(<Self::Scalar as Real>::ONE);
+        let top = <Self::Scalar as Real>::MAX_EXP_POW2;
+        // ⌊n⌋ ∈ [4 − 2·top, 2·top]: each half below is a normal power of two
+        // whose product with `self` is normal.
+        let n = n.at_least(Self::splat(
+            <Self::Scalar as Real>::from_f64(4.0) - top - top,
+        ));
+        let n = zero - (zero - n).at_least(zero - Self::splat(top + top));
+        let rounded = n.round_int();
+        let k = Self::select(n.lt(rounded), rounded - one, rounded);
+        let half = (k * Self::splat(<Self::Scalar as Real>::HALF)).round_int();
+        let result = self * one.scale_pow2(half) * one.scale_pow2(k - half);
+        // `scalef` gives +∞ for n = +∞ and a NaN `self` too.
+        let infinity = Self::splat(<Self::Scalar as Real>::INFINITY);
+        Self::select(infinity.le(n_in), infinity, result)
+    }
+
+    /// `table[i]` in each lane, `i` the four bits of the lane's bit pattern
+    /// from bit `SHIFT` up (`SHIFT` < the scalar's width − 3); defined for
+    /// every value, NaN and ∞ included.
+    ///
+    /// One permute on AVX-512, two and a blend on AVX2; lane by lane
+    /// through [`map_lanes`](Self::map_lanes) elsewhere.
+    #[must_use]
+    #[inline(always)]
+    fn lookup16<const SHIFT: u32>(self, table: &[Self::Scalar; 16]) -> Self {
+        self.map_lanes(|value| table[value.nibble(SHIFT)])
+    }
+
     /// Applies `f` to the lanes widened to `f64` and rounds the result back
     /// to nearest.
     #[must_use]
@@ -492,6 +564,22 @@ impl<L: Lane> Lane for Pair<L> {
     #[inline(always)]
     fn scale_pow2(self, k: Self) -> Self {
         Self(self.0.scale_pow2(k.0), self.1.scale_pow2(k.1))
+    }
+    #[inline(always)]
+    fn frexp(self) -> (Self, Self) {
+        let ((e0, m0), (e1, m1)) = (self.0.frexp(), self.1.frexp());
+        (Self(e0, e1), Self(m0, m1))
+    }
+    #[inline(always)]
+    fn scale_pow2_floor(self, n: Self) -> Self {
+        Self(self.0.scale_pow2_floor(n.0), self.1.scale_pow2_floor(n.1))
+    }
+    #[inline(always)]
+    fn lookup16<const SHIFT: u32>(self, table: &[Self::Scalar; 16]) -> Self {
+        Self(
+            self.0.lookup16::<SHIFT>(table),
+            self.1.lookup16::<SHIFT>(table),
+        )
     }
     #[inline(always)]
     fn map_wide<F: WideFn<Self::Wide>>(self, f: &F) -> Self {

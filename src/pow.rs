@@ -1,19 +1,47 @@
 //! `x^α` for the specular lobe: `x ∈ [0, 1]`, `α ≥ 0`, in two tiers.
 //!
 //! The lobe needs `max(cos, 0)^α`. Its domain is far smaller than a general
-//! `powf`'s, so both tiers are one algorithm over [`Lane`] operations,
-//! `x^α = 2^(α·log2 x)`, with polynomials fitted on the reduced ranges
-//! (`tools/fit_pow.py` regenerates the coefficients):
+//! `powf`'s, so both tiers compute `x^α = 2^(α·log2 x)` over [`Lane`]
+//! operations, with polynomials fitted on reduced ranges
+//! (`tools/fit_pow.py` regenerates the coefficients and tables). The
+//! polynomial algorithm (accurate tier, and the fast tier in `f64`):
 //!
 //! 1. `x = m·2^e` with `m ∈ [√½, √2)` (subnormal `x` pre-scaled by `2^s`);
 //! 2. `log2 x = e + t·P(t)`, `t = m − 1`, `P ≈ log2(1+t)/t`;
 //! 3. `y = α·log2 x`, `k = round(y)`, `f = y − k ∈ [−½, ½]` (exact);
 //! 4. `2^y = (1 + f·Q(f))·2^k`, `Q ≈ (2^f − 1)/f`, so `2^0 = 1` exactly.
 //!
+//! The fast `f32` tier is table-driven instead (`pow_table` in the source):
+//!
+//! 1. `x = m·2^e`, `m ∈ [1, 2)` (`getexp`/`getmant` on AVX-512, exact for
+//!    subnormals); the top four bits of `m` pick one of 16 sub-intervals
+//!    `j`, whose `T_j ≈ 1/c_j` and `L_j = −log2 T_j` are looked up (one
+//!    permute each on AVX-512);
+//! 2. `r = m·T_j − 1 ∈ [−1/32, 1/16]` (one fused rounding) and `log2 x =
+//!    (e + L_j) + r·P(r)`, `P` of degree 3;
+//! 3. `y = α·log2 x` is never rounded: one multiply-add with `1.5·2^19`
+//!    gives `n = round(16y)/16`, a second `f = y − n ∈ [−1/32, 1/32]`;
+//! 4. `2^y = 2^(n − ⌊n⌋)·(1 + f·Q(f))·2^⌊n⌋`: the sixteenth looked up by the
+//!    low bits of the first sum, `Q` of degree 1, `scalef` for the rest.
+//!
+//! `T_0 = 1` and `T_15 = ½` make `r` exact near `m = 1` and `m = 2`, so `x`
+//! just below 1 (`e = −1`, `e + L_15 = 0`) keeps the relative accuracy of
+//! `log2 x` that large `α` needs; the other `T_j` are the `f32`s near
+//! `1/c_j` whose `−log2 T_j` is nearest an `f32` (Gal's accurate tables:
+//! `L_j` within 1.2e-11). Without a fused multiply-add (SSE2, the portable
+//! lanes) `m·T_j` would round before the subtraction, so those lanes form
+//! `r = (m − c_j)·(1/c_j)` with a second set of tables (`c_j` chosen the
+//! same way; the subtraction is exact).
+//!
 //! | tier | `f32` lanes | `f64` lanes |
 //! |---|---|---|
 //! | [accurate](PowTier::Accurate) | steps 1–4 in `f64` (`P` degree 12, rel. 1.9e-11; `Q` degree 6, rel. 2.7e-10), one rounding to `f32`: **≤ 1 ULP** | the platform's/`libm`'s `pow` per lane: ≤ 1 ULP |
-//! | [fast](PowTier::Fast) | steps 1–4 in `f32` (`P` degree 8, rel. 3.0e-8; `Q` degree 4, rel. 4.9e-7): **rel. ≤ 1e-5** where `x^α ≥ 2^−20`, abs. ≤ 1e-11 below; integral `α ≤ 128` by repeated squaring (rel. ≤ `(α−1)·2^−24`) | steps 1–4 in `f64` with the accurate polynomials: rel. ≤ 2e-8 |
+//! | [fast](PowTier::Fast) | the tables (`P` rel. 1.3e-7, `Q` rel. 3.9e-5 of `(2^f−1)/f`, 8.5e-7 of `2^f`; measured max. rel. 2.4e-6 at α = 37.5 over every 97th `f32` of `[0, 1]`): **rel. ≤ 1e-5** where `x^α ≥ 2^−20`, abs. ≤ 1e-11 below; integral `α ≤ 128` by repeated squaring (rel. ≤ `(α−1)·2^−24`) | steps 1–4 in `f64` with the accurate polynomials: rel. ≤ 2e-8 |
+//!
+//! The fast tier's budget: a relative error `δ` of `log2 x` is an error
+//! `δ·|y|` of `y`, and `|y| ≤ 20` where the result is `≥ 2^−20`, so the
+//! result is off by `ln2·20·δ` from the logarithm (`δ` ≈ 1.3e-7 of `P` plus
+//! a few roundings of `r·P(r)`: ≈ 6e-6 at most) and by 8.5e-7 from `Q`.
 //!
 //! Why the accurate `f32` tier works in `f64`: an error `δ` in `y` is a
 //! relative error `ln2·δ` in `2^y`, and `|y|` reaches 126 before the result
@@ -29,38 +57,41 @@
 //! Counted in the AVX-512 code of a Phong batch (16 `f32` lanes per
 //! register), per register of samples:
 //!
-//! - fast tier: ~39 vector instructions: 3 for the centred `frexp`, 8 FMAs
-//!   and 3 multiplications for `P`, 4 + 1 for `Q`, `round`, `scalef`, 4
-//!   compare-and-selects; against ~20 for the rest of Phong (three dot
-//!   products, `R·V`, clamps, the no-highlight select) and 6 loads;
-//! - accurate tier: the same steps on two `f64` registers (13 + 7
-//!   polynomial terms each) plus 4 conversions: ~2.5x the fast tier's work.
+//! - fast tier: ~21 vector instructions: `getexp`, `getmant`, a shift and
+//!   two permutes (the logarithm's tables), 5 multiply-adds and an addition
+//!   for `log2 x`; 3 for `n` and `f`, a permute, 3 for the sixteenth times
+//!   `1 + f·Q(f)`, `scalef` and the flush's compare (the select folds into
+//!   `scalef`'s zero-masking); against ~19 for the rest of Phong (three dot
+//!   products, `R·V`, clamps, the diffuse term, the no-highlight select)
+//!   and 6 loads. The polynomial algorithm took ~39;
+//! - accurate tier: the polynomial steps on two `f64` registers (13 + 7
+//!   polynomial terms each) plus 4 conversions: ~3.5x the fast tier's work.
 //!
 //! Each register's chain from its loads to its store is long (~100 cycles
 //! of latency: the dot products ~16, `pow` the rest), so a single register
 //! at a time would leave the two FMA ports mostly idle. With the choices
 //! below the kernels run close to the ports' throughput instead: measured
-//! (fourth session, 1 Ki samples, minimum of repeated calls) the fast tier
-//! at α = 37.5 takes ~31 cycles per register for ~60 vector instructions,
-//! the rest of Phong alone (α = 1) ~14 cycles for ~24, on a CPU that issues
-//! two 512-bit FMAs per cycle. What is left to gain is fewer instructions.
+//! (fifth session, 1 Ki samples, minimum of repeated calls) the fast tier
+//! at α = 37.5 takes ~20 cycles per register for ~40 vector instructions
+//! (the polynomial algorithm: ~31 for ~60), the rest of Phong alone (α = 1)
+//! ~13 for ~21, on a CPU that issues two 512-bit FMAs per cycle. What is
+//! left to gain is fewer instructions.
 //! The three choices:
 //!
 //! - the batch driver runs the kernels on [`Pair`](crate::Pair) lanes, two
 //!   registers (four in the fast tier) whose instructions interleave op by
 //!   op: 1.2x–1.3x on the AVX-512 machine this was tuned on;
-//! - the polynomials are evaluated by Estrin's scheme, not Horner's: `P`'s
-//!   chain is 4 multiply-adds instead of 8 (`Q`'s 3 instead of 4), for three
-//!   more multiplications: about 10% faster in both tiers (min-of-200 timings,
-//!   1 Ki samples: fast 0.90 → 0.83, accurate 1.96 → 1.72 ns per sample);
+//! - the accurate tier's polynomials are evaluated by Estrin's scheme, not
+//!   Horner's: `P`'s chain is 4 multiply-adds instead of 8 (`Q`'s 3 instead
+//!   of 4), for three more multiplications: about 10% faster (min-of-200
+//!   timings, 1 Ki samples: 1.96 → 1.72 ns per sample). The fast tier's
+//!   short polynomials use Horner's (fewest instructions);
 //! - integral exponents take `⌈log2 α⌉ + popcount(α) − 1` multiplications
 //!   instead (α = 32: 5), about half the fast tier's time.
 //!
-//! What would go further: a table-driven `log2` (16 sub-intervals of the
-//! mantissa looked up with one permute, then a degree-3 polynomial; the
-//! table's `log2` values exact to ~2^-37 by Gal's method, so that `x` just
-//! below 1 keeps its relative accuracy) would cut step 2 from ~17
-//! instructions to ~11.
+//! What would go further: the same tables in `f64` for the accurate tier
+//! (`P` of degree ~8 on `[−1/32, 1/16]` instead of 12, `Q` of degree 3 on
+//! `[−1/32, 1/32]` instead of 6).
 //! `BENCHMARKS.md` has the measured table.
 //!
 //! # Special cases (both tiers, every backend)
@@ -72,16 +103,19 @@
 //!   handled exactly (pre-scaled); the fast tier's repeated squaring
 //!   flushes by the base (`x < (1 + 2^-12)·2^(−126/n)` gives `+0`), so it
 //!   also returns `+0` for the few normal results below `(1 +
-//!   2^-12)^n·2^−126 ≤ 1.04·2^−126` (absolute error < 5e-40);
+//!   2^-12)^n·2^−126 ≤ 1.04·2^−126` (absolute error < 5e-40); the fast
+//!   tier's tables flush where `n ≤ −126`, which includes the normal
+//!   results below `2^(−126+1/32) ≈ 1.022·2^−126`;
 //! - NaN gives NaN, a NaN exponent too; `+∞` gives `+∞`.
 //!
 //! Outside the domain (`x > 1` from non-unit inputs) the same formula runs,
 //! with `y = α·log2 x > 0`: the accurate tier stays within 1 ULP up to the
 //! largest finite result and gives `+∞` beyond; the fast tier's error grows
-//! with `y` through the `f32` rounding of `y` (relative ≤ 2e-5 up to
-//! `y = 127`, measured 1.1e-5 at `y ≈ 123`), and its polynomial path
-//! returns `+∞` from `y ≥ 127` (repeated squaring: from the overflow of
-//! the product). Negative `x` never reaches `pow` (the lobe clamps at 0).
+//! with `y` through the relative error of `log2 x` (relative ≤ 2e-5 up to
+//! `y = 127`, measured 7.0e-6 at `y ≈ 112`), and it returns `+∞` past the
+//! largest finite result (the table path from `scalef`'s overflow; the
+//! squaring from the product's). Negative `x` never reaches `pow` (the lobe
+//! clamps at 0).
 
 use crate::lane::{Lane, WideFn};
 use crate::real::Real;
@@ -115,17 +149,28 @@ pub struct LibmPow;
 #[derive(Clone, Copy, Debug)]
 pub struct AccuratePow;
 
-/// The fast tier, prepared for one exponent: whether it takes the
-/// repeated-squaring path, and that path's underflow threshold, are decided
-/// once per batch rather than per chunk.
+/// The fast tier, prepared for one exponent: which path it takes, and the
+/// repeated-squaring path's underflow threshold, are decided once per batch
+/// rather than per chunk.
 #[doc(hidden)]
 #[derive(Clone, Copy, Debug)]
 pub struct FastPow<T> {
-    /// `n` for an integral exponent `n ∈ [1, 128]` in `f32`; 0 otherwise.
-    integer: u32,
-    /// Bases below this give 0: every subnormal result, and the normal
-    /// ones below `(1 + 2^-12)^n·2^−126` (≤ 1.04·2^−126).
+    path: FastPath,
+    /// Bases below this give 0 on the squaring path: every subnormal
+    /// result, and the normal ones below `(1 + 2^-12)^n·2^−126`
+    /// (≤ 1.04·2^−126).
     threshold: T,
+}
+
+/// The fast tier's path for one exponent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum FastPath {
+    /// `n` for an integral exponent `n ∈ [1, 128]` in `f32`: repeated squaring.
+    Squaring(u32),
+    /// `α > 0` in `f32`: the tables.
+    Table,
+    /// Any other exponent (`0`, NaN, or `f64` lanes): [`Lane::pow_fast`].
+    Lanes,
 }
 
 impl<T: Real> FastPow<T> {
@@ -134,8 +179,9 @@ impl<T: Real> FastPow<T> {
     #[must_use]
     pub fn new(exponent: T) -> Self {
         let e = exponent.to_f64();
-        // Repeated squaring only in f32: in f64 its error would exceed the
-        // tier's 2e-8 beyond a few squarings, and the polynomial is cheap.
+        // Repeated squaring and the tables only in f32: in f64 the squaring's
+        // error would exceed the tier's 2e-8 beyond a few squarings, and the
+        // f64 polynomial is cheap.
         let is_f32 = T::EPSILON.to_f64() > 1e-10;
         if is_f32 && (1.0..=128.0).contains(&e) && e == <f64 as Lane>::round_int(e) {
             let n = e as u32;
@@ -153,12 +199,16 @@ impl<T: Real> FastPow<T> {
                 <f64 as Real>::exp2(-126.0 / f64::from(n)) * (1.0 + <f64 as Real>::exp2(-12.0)),
             );
             Self {
-                integer: n,
+                path: FastPath::Squaring(n),
                 threshold,
             }
         } else {
             Self {
-                integer: 0,
+                path: if is_f32 && e > 0.0 {
+                    FastPath::Table
+                } else {
+                    FastPath::Lanes
+                },
                 threshold: T::ZERO,
             }
         }
@@ -182,10 +232,10 @@ impl<T: Real> PowFn<T> for AccuratePow {
 impl<T: Real> PowFn<T> for FastPow<T> {
     #[inline(always)]
     fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L {
-        if self.integer != 0 {
-            pow_integer(x, self.integer, self.threshold)
-        } else {
-            x.pow_fast(exponent)
+        match self.path {
+            FastPath::Squaring(n) => pow_integer(x, n, self.threshold),
+            FastPath::Table => T::pow_table_lanes(x, exponent),
+            FastPath::Lanes => x.pow_fast(exponent),
         }
     }
 }
@@ -198,28 +248,151 @@ struct Poly<S: 'static, const NL: usize, const NE: usize> {
     exp2: [S; NE],
 }
 
-// Fitted coefficients: the leading ones approximate log2(e) and ln 2 by
-// construction, and are kept to the digits the fit printed.
+/// The fast `f32` tier's tables and polynomials (`tools/fit_pow.py`), for
+/// the mantissa's 16 sub-intervals `[1 + j/16, 1 + (j+1)/16)` and the 16
+/// sixteenths of `2^f`.
+struct FastTables {
+    /// `T_j ≈ 1/c_j`, `c_j` the sub-interval's centre; `T_0 = 1` and
+    /// `T_15 = ½` (`c = 1` and `c = 2`: `m·T − 1` is exact there, and for
+    /// `x` just below 1, where `e = −1`, `e + L_15 = 0` exactly, so `log2 x`
+    /// keeps its relative accuracy). The others are the `f32` near `1/c_j`
+    /// whose `−log2 T_j` is nearest an `f32` (Gal's accurate tables).
+    recip: [f32; 16],
+    /// `L_j = −log2 T_j`, rounded: within 1.2e-11 by the choice of `T_j`.
+    log2_recip: [f32; 16],
+    /// Without a fused multiply-add, `m·T_j − 1` would round `m·T_j` first
+    /// (an absolute error of 2^-24 in `r`, far too much near `r = 0`), so
+    /// those lanes take `r = (m − c_j)·(1/c_j)` (the subtraction exact)
+    /// with these: `c_j`, the `f32` near the centre whose `log2 c_j` is
+    /// nearest an `f32`, `c_0 = 1`, `c_15 = 2` ...
+    centre: [f32; 16],
+    /// ... `1/c_j` rounded (a relative error of `r`, harmless) ...
+    centre_recip: [f32; 16],
+    /// ... and `log2 c_j`, rounded: within 1.2e-11.
+    log2_centre: [f32; 16],
+    /// `P(r) ≈ log2(1+r)/r` on `r ∈ [−1/32, 1/16]`, lowest degree first.
+    log2: [f32; 4],
+    /// `2^(j/16)`, rounded.
+    exp2_sixteenths: [f32; 16],
+    /// `Q(f) ≈ (2^f − 1)/f` on `f ∈ [−1/32, 1/32]`, lowest degree first:
+    /// `1 + f·Q(f)` is a quadratic with no real root, positive for every `f`.
+    exp2: [f32; 2],
+}
+
+// Fitted coefficients and tables, kept to the digits the fit printed (each
+// is the shortest decimal of an `f32`).
 #[allow(clippy::approx_constant, clippy::excessive_precision)]
-const FAST_F32: Poly<f32, 9, 5> = Poly {
-    log2: [
-        1.442_695,
-        -0.721_347_5,
-        0.480_910_75,
-        -0.360_693_27,
-        0.287_903_26,
-        -0.239_169_88,
-        0.216_078_23,
-        -0.205_861_88,
-        0.123_109_68,
+const FAST_F32: FastTables = FastTables {
+    recip: [
+        1.0,
+        0.914_180_1,
+        0.864_696_2,
+        0.820_501,
+        0.780_451_54,
+        0.744_180_26,
+        0.711_243_57,
+        0.680_757_8,
+        0.653_051_6,
+        0.627_485_93,
+        0.603_949_2,
+        0.581_973_8,
+        0.561_255_2,
+        0.542_510_87,
+        0.524_574_7,
+        0.5,
     ],
-    exp2: [
-        0.693_147_2,
-        0.240_223_49,
-        0.055_503_81,
-        0.009_666_369,
-        0.001_338_130_3,
+    log2_recip: [
+        0.0,
+        0.129_449_68,
+        0.209_734_74,
+        0.285_422_95,
+        0.357_619_05,
+        0.426_275_97,
+        0.491_584_4,
+        0.554_786_44,
+        0.614_731_1,
+        0.672_345,
+        0.727_500_9,
+        0.780_973_9,
+        0.833_271_15,
+        0.882_276_06,
+        0.930_779_9,
+        1.0,
     ],
+    centre: [
+        1.0,
+        1.093_675_5,
+        1.156_239_6,
+        1.218_392_5,
+        1.281_208_5,
+        1.343_392_6,
+        1.406_165_8,
+        1.469_027_3,
+        1.531_303_4,
+        1.594_042_3,
+        1.656_237_8,
+        1.718_925,
+        1.781_537,
+        1.843_627,
+        1.906_308_2,
+        2.0,
+    ],
+    centre_recip: [
+        1.0,
+        0.914_348,
+        0.864_872_63,
+        0.820_753_6,
+        0.780_513_05,
+        0.744_384_05,
+        0.711_153_7,
+        0.680_722_53,
+        0.653_038_44,
+        0.627_335_9,
+        0.603_778,
+        0.581_759,
+        0.561_313_03,
+        0.542_409_06,
+        0.524_574_16,
+        0.5,
+    ],
+    log2_centre: [
+        0.0,
+        0.129_184_74,
+        0.209_440_43,
+        0.284_978_96,
+        0.357_505_3,
+        0.425_881,
+        0.491_766_75,
+        0.554_861_2,
+        0.614_760_16,
+        0.672_689_9,
+        0.727_909_86,
+        0.781_506_6,
+        0.833_122_5,
+        0.882_546_8,
+        0.930_781_36,
+        1.0,
+    ],
+    log2: [1.442_695, -0.721_362_2, 0.481_111_5, -0.343_700_26],
+    exp2_sixteenths: [
+        1.0,
+        1.044_273_7,
+        1.090_507_7,
+        1.138_788_6,
+        1.189_207_1,
+        1.241_857_8,
+        1.296_839_6,
+        1.354_255_6,
+        1.414_213_5,
+        1.476_826_2,
+        1.542_210_8,
+        1.610_490_3,
+        1.681_792_9,
+        1.756_252_2,
+        1.834_008_1,
+        1.915_206_6,
+    ],
+    exp2: [0.693_174_3, 0.240_231_2],
 };
 
 #[allow(clippy::approx_constant, clippy::excessive_precision)]
@@ -364,7 +537,82 @@ pub(crate) fn fast_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
     if alpha == 0.0 {
         return L::splat(1.0);
     }
-    pow_poly(x, alpha, &FAST_F32, -126.0)
+    table_f32(x, alpha)
+}
+
+/// The fast `f32` tier's table path for `α > 0` (see [`pow_table`]).
+#[inline(always)]
+pub(crate) fn table_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
+    pow_table(x, alpha, &FAST_F32)
+}
+
+/// `c[0] + c[1]·x + … + c[N−1]·x^(N−1)` by Horner's scheme.
+#[inline(always)]
+fn horner<L: Lane, const N: usize>(x: L, c: &[L::Scalar; N]) -> L {
+    let mut sum = L::splat(c[N - 1]);
+    for &coefficient in c[..N - 1].iter().rev() {
+        sum = L::mul_add(sum, x, L::splat(coefficient));
+    }
+    sum
+}
+
+/// `1.5·2^19`: adding it rounds to a multiple of 1/16 and leaves that
+/// multiple's sixteenths in the sum's low four bits (for sums in
+/// `[2^19, 2^20)`).
+const SIXTEENTHS_MAGIC: f32 = 786_432.0;
+
+/// The fast `f32` tier's polynomial path for `α > 0`, table-driven:
+///
+/// - `x = m·2^e`, `m ∈ [1, 2)` in sub-interval `j` (its top four bits);
+///   `r = m·T_j − 1` (one rounding), `log2 x = (e + L_j) + r·P(r)`;
+/// - `y = α·log2 x` is never rounded: `n = round(16y)/16` comes from one
+///   multiply-add with [`SIXTEENTHS_MAGIC`], `f = y − n ∈ [−1/32, 1/32]`
+///   from another;
+/// - `2^y = 2^(n − ⌊n⌋)·(1 + f·Q(f))·2^⌊n⌋`, the first factor looked up
+///   with the low bits of the magic sum, the last by `scale_pow2_floor`;
+/// - `n ≤ −126` gives `+0`: every result below `2^−126` and the normal
+///   ones below `2^(−126 + 1/32)` (absolute error < 1.2e-38).
+///
+/// Special values need no selects of their own: `x = ±0` has `e = −∞`, so
+/// `n = −∞` and the flush gives `+0`; NaN propagates; `x = +∞` has `n = +∞`
+/// and gives `+∞` (`f` is NaN there, but `scale_pow2_floor` by `2^+∞` is
+/// `+∞` for any value: AVX-512's `scalef`, which the other backends match);
+/// results past the largest `f32` overflow to `+∞` in the scaling
+/// (`1 + f·Q(f) > 0` for any `f`, so never `−∞`).
+#[inline(always)]
+fn pow_table<L: Lane<Scalar = f32>>(x: L, alpha: f32, tables: &FastTables) -> L {
+    let one = L::splat(1.0);
+    let (e, m) = x.frexp();
+    let (r, log2_centre) = if L::FUSES_MUL_ADD {
+        let recip = m.lookup16::<19>(&tables.recip);
+        (
+            L::mul_sub(m, recip, one),
+            m.lookup16::<19>(&tables.log2_recip),
+        )
+    } else {
+        let centre = m.lookup16::<19>(&tables.centre);
+        (
+            (m - centre) * m.lookup16::<19>(&tables.centre_recip),
+            m.lookup16::<19>(&tables.log2_centre),
+        )
+    };
+    let log2_x = L::mul_add(r, horner(r, &tables.log2), e + log2_centre);
+
+    let alpha = L::splat(alpha);
+    let magic = L::splat(SIXTEENTHS_MAGIC);
+    let sum = L::mul_add(log2_x, alpha, magic);
+    let n = sum - magic;
+    let f = L::mul_sub(log2_x, alpha, n);
+    let sixteenths = sum.lookup16::<0>(&tables.exp2_sixteenths);
+    let q = horner(f, &tables.exp2);
+    let result = L::mul_add(sixteenths * f, q, sixteenths).scale_pow2_floor(n);
+    // Written so that the kept value is the "true" arm (a NaN `n` keeps
+    // its NaN result): a compare and a zero-masked move on AVX-512.
+    L::select(
+        n.not_lt(L::splat(-126.0 + 1.0 / 16.0)),
+        result,
+        L::splat(0.0),
+    )
 }
 
 /// Accurate tier, `f32` lanes: the algorithm in `f64`, rounded once.
@@ -427,4 +675,51 @@ pub(crate) fn accurate_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64) -> L {
             r
         }
     })
+}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::FAST_F32;
+
+    /// The fast tier's tables against their definitions in `f64`: each
+    /// logarithm within 2e-11 of the exact one of its rounded table value
+    /// (the point of Gal's choice), every `T_j`/`c_j` in its sub-interval's
+    /// neighbourhood with `r` inside `P`'s fitted range, and the reciprocal
+    /// and power tables correctly rounded.
+    #[test]
+    fn fast_tables_match_their_definitions() {
+        let t = &FAST_F32;
+        for j in 0..16 {
+            let (low, high) = (1.0 + j as f64 / 16.0, 1.0 + (j + 1) as f64 / 16.0);
+            let recip = f64::from(t.recip[j]);
+            assert!(
+                (f64::from(t.log2_recip[j]) + recip.log2()).abs() < 2e-11,
+                "L_{j}"
+            );
+            let centre = f64::from(t.centre[j]);
+            assert!(
+                (f64::from(t.log2_centre[j]) - centre.log2()).abs() < 2e-11,
+                "log2 c_{j}"
+            );
+            assert_eq!(t.centre_recip[j], (1.0 / centre) as f32, "1/c_{j}");
+            for m in [low, high] {
+                for r in [m * recip - 1.0, (m - centre) * f64::from(t.centre_recip[j])] {
+                    assert!(
+                        (-1.0 / 32.0 - 1e-12..=1.0 / 16.0 + 1e-12).contains(&r),
+                        "r = {r} for j = {j}"
+                    );
+                }
+            }
+            assert_eq!(
+                t.exp2_sixteenths[j],
+                (j as f64 / 16.0).exp2() as f32,
+                "2^({j}/16)"
+            );
+        }
+        assert_eq!((t.recip[0], t.recip[15], t.log2_recip[15]), (1.0, 0.5, 1.0));
+        assert_eq!(
+            (t.centre[0], t.centre[15], t.log2_centre[15]),
+            (1.0, 2.0, 1.0)
+        );
+    }
 }

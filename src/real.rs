@@ -51,6 +51,12 @@ pub trait Real:
     #[must_use]
     fn pow_fast_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L;
 
+    /// The fast tier's table path for `exponent > 0` (`f32`; the polynomial
+    /// path for `f64`), without the per-call checks of the exponent.
+    #[doc(hidden)]
+    #[must_use]
+    fn pow_table_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L;
+
     /// The glam vector type with this scalar: `Vec3` for `f32`, `DVec3` for `f64`.
     type Vec3: Vector3<Scalar = Self>;
     /// The 16-byte aligned glam vector: `Vec3A` for `f32`; `DVec3` for `f64`
@@ -126,6 +132,11 @@ pub trait Real:
     /// `true` for NaN.
     #[must_use]
     fn is_nan(self) -> bool;
+    /// The four bits of the bit pattern from bit `shift` up, for
+    /// [`Lane::lookup16`].
+    #[doc(hidden)]
+    #[must_use]
+    fn nibble(self, shift: u32) -> usize;
 }
 
 macro_rules! impl_real {
@@ -155,6 +166,10 @@ macro_rules! impl_real {
             #[inline(always)]
             fn pow_fast_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L {
                 impl_real!(@pow $t, fast)(x, exponent)
+            }
+            #[inline(always)]
+            fn pow_table_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L {
+                impl_real!(@pow $t, table)(x, exponent)
             }
             #[inline]
             fn from_f64(value: f64) -> Self {
@@ -200,6 +215,11 @@ macro_rules! impl_real {
             fn is_nan(self) -> bool {
                 $t::is_nan(self)
             }
+            #[inline(always)]
+            fn nibble(self, shift: u32) -> usize {
+                // The mask keeps the value below 16, so the cast is exact.
+                ((self.to_bits() >> shift) & 15) as usize
+            }
         }
     };
     (@call $t:ident, $s:ident, $f:ident, $x:expr) => {{
@@ -226,6 +246,8 @@ macro_rules! impl_real {
     (@pow f32, fast) => { crate::pow::fast_f32 };
     (@pow f64, accurate) => { crate::pow::accurate_f64 };
     (@pow f64, fast) => { crate::pow::fast_f64 };
+    (@pow f32, table) => { crate::pow::table_f32 };
+    (@pow f64, table) => { crate::pow::fast_f64 };
     (@libm f, sqrt) => { libm::sqrtf };
     (@libm f, pow) => { libm::powf };
     (@libm f, exp2) => { libm::exp2f };

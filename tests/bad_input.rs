@@ -1602,6 +1602,85 @@ where
         },
         |k| vec![L::splat(S::<L>::from_f64(1.5)).scale_pow2(k)],
     );
+    // frexp: (e, m), m ∈ [1, 2), of |x| for every finite nonzero x,
+    // subnormals included; (−∞, 1) for ±0, (+∞, 1) for ±∞, NaN e for NaN.
+    lane_cells::<L>(
+        t,
+        &col("frexp"),
+        3.0,
+        with(
+            specials(),
+            &[(Row::AtLimit, min_pos), (Row::PastLimit, -min_pos)],
+        ),
+        vec![Check::Exact(1.0), Check::Exact(1.5)],
+        move |row, _| match row {
+            Row::Nan => vec![Check::Nan, Check::Any],
+            Row::PosInf | Row::NegInf => vec![Check::PosInf, Check::Exact(1.0)],
+            Row::PosZero | Row::NegZero => vec![Check::NegInf, Check::Exact(1.0)],
+            Row::Subnormal => vec![Check::Exact(f64::from(S::<L>::TINY_EXP)), Check::Exact(1.0)],
+            Row::Max => vec![
+                Check::Exact(max_exp - 1.0),
+                Check::Exact(max / 2f64.powf(max_exp - 1.0)),
+            ],
+            Row::AtLimit | Row::PastLimit => {
+                vec![Check::Exact(2.0 - max_exp), Check::Exact(1.0)]
+            }
+            _ => vec![Check::Any, Check::Any],
+        },
+        |x| {
+            let (e, m) = x.frexp();
+            vec![e, m]
+        },
+    );
+    // scale_pow2_floor(1.5, n) = 1.5·2^⌊n⌋ rounded once: +∞ past the
+    // largest value, 0 far below; unspecified for a NaN n.
+    lane_cells::<L>(
+        t,
+        &col("scale_pow2_floor(n)"),
+        2.5,
+        with(
+            specials(),
+            &[
+                (Row::AtLimit, 2.5 - max_exp),
+                (Row::PastLimit, 0.5 - max_exp),
+            ],
+        ),
+        vec![Check::Exact(6.0)],
+        move |row, x| {
+            vec![match row {
+                Row::Nan => Check::Any,
+                Row::PosInf | Row::Max => Check::PosInf,
+                Row::NegInf => Check::Bits(0.0),
+                Row::PosZero | Row::NegZero | Row::Subnormal => Check::Exact(1.5),
+                // 1.5·2^(1 − max_exp) is normal, 1.5·2^(−max_exp) subnormal
+                // (and exact).
+                Row::AtLimit | Row::PastLimit => Check::Exact(1.5 * 2f64.powf(x.floor())),
+                _ => Check::Any,
+            }]
+        },
+        |n| vec![L::splat(S::<L>::from_f64(1.5)).scale_pow2_floor(n)],
+    );
+    // lookup16 of the table 0, 1, …, 15 by the low four bits: every value
+    // has bits (NaN 0x…c00…0, ±∞ and ±0 end in 0, the smallest subnormal in
+    // 1, MAX in 0xf).
+    lane_cells::<L>(
+        t,
+        &col("lookup16"),
+        1.0 + 3.0 * eps,
+        specials(),
+        vec![Check::Exact(3.0)],
+        |row, _| {
+            vec![match row {
+                Row::Subnormal => Check::Exact(1.0),
+                Row::Max => Check::Exact(15.0),
+                _ => Check::Exact(0.0),
+            }]
+        },
+        |x| {
+            let table: [S<L>; 16] = core::array::from_fn(|i| S::<L>::from_f64(i as f64));
+            vec![x.lookup16::<0>(&table)]
+        },
+    );
     // x^32 in both tiers: the documented special cases; outside [0, 1]
     // the same formula (1 + ε), +∞ beyond the largest finite result;
     // negative x unspecified.

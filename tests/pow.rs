@@ -288,7 +288,8 @@ fn nan_and_infinity_on_the_lanes() {
 /// cosine must show: the models' special-value rule). A `+∞` base cannot be
 /// reached with the probe (`R·V = 2∞ − ∞`); with `N = (0.6, 0, 0.8)`,
 /// `L = (1, 0, −0.1)`, `V = (0, 0, ∞)`, `R·V = +∞`: the specular term is
-/// then not finite (the lobe adds `x − x`, so it is NaN rather than `+∞`).
+/// then not finite (`+∞` for `α > 0`; NaN for `α = 0`, where the lobe adds
+/// `x − x` so that the infinite cosine shows through `x^0 = 1`).
 #[test]
 fn batch_nan_and_infinity() {
     use shading::batch::{BatchLights, BatchOptions, Directions};

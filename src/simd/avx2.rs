@@ -218,6 +218,19 @@ impl Lane for F32x8 {
         })
     }
     #[inline(always)]
+    fn lookup16<const SHIFT: u32>(self, table: &[f32; 16]) -> Self {
+        avx2!({
+            // vpermps reads the low three bits of each index; the fourth,
+            // moved to the sign bit, picks the table's half.
+            let index =
+                _mm256_srl_epi32(_mm256_castps_si256(self.0), _mm_cvtsi32_si128(SHIFT as i32));
+            let low = _mm256_permutevar8x32_ps(Self::load(table).0, index);
+            let high = _mm256_permutevar8x32_ps(Self::load(&table[8..]).0, index);
+            let upper_half = _mm256_castsi256_ps(_mm256_slli_epi32::<28>(index));
+            Self(_mm256_blendv_ps(low, high, upper_half))
+        })
+    }
+    #[inline(always)]
     fn scale_pow2(self, k: Self) -> Self {
         avx2!({
             let k_bits = _mm256_slli_epi32::<23>(_mm256_cvtps_epi32(k.0));
@@ -469,4 +482,41 @@ fn inner_f32x8<K: InnerLoop>(inner: K) {
 #[inline(never)]
 fn inner_f64x4<K: InnerLoop>(inner: K) {
     inner.run();
+}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::{available, F32x8};
+    use crate::lane::Lane;
+
+    /// `lookup16` here (two permutes and a blend) against the default on
+    /// the scalar lanes, for indices from both shifts of a spread of bit
+    /// patterns (NaN, ±∞ and subnormals among them).
+    #[test]
+    fn lookup16_matches_the_portable_lanes() {
+        if !available() {
+            std::println!("skipped: this CPU has no AVX2 and FMA");
+            return;
+        }
+        // SAFETY: AVX2 and FMA were detected just above.
+        unsafe { compare_lookups() }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    fn compare_lookups() {
+        let table: [f32; 16] = core::array::from_fn(|i| 1.0 + i as f32 * 0.0625);
+        let mut bits: std::vec::Vec<u32> = (0..=u32::MAX).step_by(65_521).collect();
+        bits.extend([0, 0x8000_0000, 0x7f80_0000, 0xff80_0000, 0x7fc0_0000, 1, 15]);
+        bits.resize(bits.len().next_multiple_of(8), 7);
+        for chunk in bits.chunks_exact(8) {
+            let x: std::vec::Vec<f32> = chunk.iter().map(|&b| f32::from_bits(b)).collect();
+            let (mut lo, mut hi) = ([0.0f32; 8], [0.0f32; 8]);
+            F32x8::load(&x).lookup16::<0>(&table).store(&mut lo);
+            F32x8::load(&x).lookup16::<19>(&table).store(&mut hi);
+            for i in 0..8 {
+                assert_eq!(lo[i], x[i].lookup16::<0>(&table), "{:#010x}", chunk[i]);
+                assert_eq!(hi[i], x[i].lookup16::<19>(&table), "{:#010x}", chunk[i]);
+            }
+        }
+    }
 }

@@ -245,6 +245,28 @@ impl Lane for F32x16 {
         })
     }
     #[inline(always)]
+    fn frexp(self) -> (Self, Self) {
+        avx512!((
+            Self(_mm512_getexp_ps(self.0)),
+            Self(_mm512_getmant_ps::<_MM_MANT_NORM_1_2, _MM_MANT_SIGN_ZERO>(
+                self.0
+            )),
+        ))
+    }
+    #[inline(always)]
+    fn scale_pow2_floor(self, n: Self) -> Self {
+        avx512!(Self(_mm512_scalef_ps(self.0, n.0)))
+    }
+    #[inline(always)]
+    fn lookup16<const SHIFT: u32>(self, table: &[f32; 16]) -> Self {
+        avx512!({
+            // vpermps reads the low four bits of each index.
+            let index =
+                _mm512_srl_epi32(_mm512_castps_si512(self.0), _mm_cvtsi32_si128(SHIFT as i32));
+            Self(_mm512_permutexvar_ps(index, Self::load(table).0))
+        })
+    }
+    #[inline(always)]
     fn map_wide<F: WideFn<Pair<F64x8>>>(self, f: &F) -> Self {
         let (lo, hi) = avx512!((
             F64x8(_mm512_cvtps_pd(_mm512_castps512_ps256(self.0))),
@@ -412,6 +434,33 @@ impl Lane for F64x8 {
         })
     }
     #[inline(always)]
+    fn frexp(self) -> (Self, Self) {
+        avx512!((
+            Self(_mm512_getexp_pd(self.0)),
+            Self(_mm512_getmant_pd::<_MM_MANT_NORM_1_2, _MM_MANT_SIGN_ZERO>(
+                self.0
+            )),
+        ))
+    }
+    #[inline(always)]
+    fn scale_pow2_floor(self, n: Self) -> Self {
+        avx512!(Self(_mm512_scalef_pd(self.0, n.0)))
+    }
+    #[inline(always)]
+    fn lookup16<const SHIFT: u32>(self, table: &[f64; 16]) -> Self {
+        avx512!({
+            // vpermt2pd reads the low four bits of each index: three for the
+            // entry, the fourth for the table's half.
+            let index =
+                _mm512_srl_epi64(_mm512_castpd_si512(self.0), _mm_cvtsi32_si128(SHIFT as i32));
+            Self(_mm512_permutex2var_pd(
+                Self::load(table).0,
+                index,
+                Self::load(&table[8..]).0,
+            ))
+        })
+    }
+    #[inline(always)]
     fn map_wide<F: WideFn<F64x8>>(self, f: &F) -> Self {
         f.call(self)
     }
@@ -555,4 +604,128 @@ mod tests {
             }
         }
     }
+
+    /// Bit patterns of `f32`: a spread of every binade of both signs,
+    /// subnormals, the top binade, ±0, ±∞ and a NaN, in whole registers.
+    fn f32_probe() -> std::vec::Vec<f32> {
+        let mut bits: std::vec::Vec<u32> = (1..0x7f80_0000).step_by(4099).collect();
+        bits.extend(0x7f7f_f000..0x7f80_0000);
+        bits.extend(1..0x1000);
+        let negative: std::vec::Vec<u32> =
+            bits.iter().step_by(7).map(|b| b | 0x8000_0000).collect();
+        bits.extend(negative);
+        bits.extend([0, 0x8000_0000, 0x7f80_0000, 0xff80_0000, 0x7fc0_0000]);
+        bits.resize(bits.len().next_multiple_of(16), 1);
+        bits.into_iter().map(f32::from_bits).collect()
+    }
+
+    /// The same for `f64`.
+    fn f64_probe() -> std::vec::Vec<f64> {
+        let mut bits: std::vec::Vec<u64> = (1..0x7ff0_0000_0000_0000)
+            .step_by(0x0000_1000_0001_3001)
+            .collect();
+        bits.extend(0x7fef_ffff_ffff_f000..0x7ff0_0000_0000_0000);
+        bits.extend(1..0x1000);
+        let negative: std::vec::Vec<u64> = bits.iter().step_by(7).map(|b| b | (1 << 63)).collect();
+        bits.extend(negative);
+        bits.extend([0, 1 << 63, 0x7ff0 << 48, 0xfff0 << 48, 0x7ff8 << 48]);
+        bits.resize(bits.len().next_multiple_of(8), 1);
+        bits.into_iter().map(f64::from_bits).collect()
+    }
+
+    /// `frexp`, `scale_pow2_floor` and `lookup16` here (`getexp`/`getmant`,
+    /// `scalef`, the permutes) against the defaults on the scalar lanes, bit
+    /// for bit, on [`f32_probe`] and [`f64_probe`] (`m` is unspecified for
+    /// NaN; `scale_pow2_floor` on `m ∈ [1, 2)` times a spread of exponents).
+    #[test]
+    fn exponent_ops_and_lookups_match_the_portable_lanes() {
+        if !available() {
+            std::println!("skipped: this CPU has no AVX-512F");
+            return;
+        }
+        // SAFETY: AVX-512F was detected just above.
+        unsafe {
+            compare_f32_ops();
+            compare_f64_ops();
+        }
+    }
+
+    /// The bit-for-bit comparison of `frexp`, `lookup16` (both shifts) and
+    /// `scale_pow2_floor` for one lane type against its scalar's defaults.
+    macro_rules! compare_ops {
+        ($name:ident, $lanes:ident, $t:ident, $n:literal, $probe:ident, $shift:literal, $span:literal, $step:literal) => {
+            #[target_feature(enable = "avx512f")]
+            fn $name() {
+                let table: [$t; 16] = core::array::from_fn(|i| 1.0 + i as $t * 0.0625);
+                let x = $probe();
+                for (c, chunk) in x.chunks_exact($n).enumerate() {
+                    let lanes = $lanes::load(chunk);
+                    let (e, m) = lanes.frexp();
+                    let (mut es, mut ms, mut lo, mut hi, mut sc) =
+                        ([0.0 as $t; $n], [0.0; $n], [0.0; $n], [0.0; $n], [0.0; $n]);
+                    e.store(&mut es);
+                    m.store(&mut ms);
+                    lanes.lookup16::<0>(&table).store(&mut lo);
+                    lanes.lookup16::<$shift>(&table).store(&mut hi);
+                    // n over ±span/2 in steps that hit fractions, both signs.
+                    let ns: [$t; $n] = core::array::from_fn(|i| {
+                        (c as $t * 0.37 + i as $t * $step) % $span - $span / 2.0
+                    });
+                    let bases = ms.map(|v| if v.is_finite() { v } else { 1.5 });
+                    $lanes::load(&bases)
+                        .scale_pow2_floor($lanes::load(&ns))
+                        .store(&mut sc);
+                    for i in 0..$n {
+                        let (want_e, want_m) = chunk[i].frexp();
+                        let what = (chunk[i], chunk[i].to_bits());
+                        assert_eq!(es[i].to_bits(), want_e.to_bits(), "frexp e of {what:?}");
+                        if !chunk[i].is_nan() {
+                            assert_eq!(ms[i].to_bits(), want_m.to_bits(), "frexp m of {what:?}");
+                        }
+                        assert_eq!(
+                            lo[i],
+                            chunk[i].lookup16::<0>(&table),
+                            "lookup16 of {what:?}"
+                        );
+                        assert_eq!(
+                            hi[i],
+                            chunk[i].lookup16::<$shift>(&table),
+                            "lookup16 of {what:?}"
+                        );
+                        assert_eq!(
+                            sc[i].to_bits(),
+                            bases[i].scale_pow2_floor(ns[i]).to_bits(),
+                            "{}·2^⌊{}⌋",
+                            bases[i],
+                            ns[i]
+                        );
+                    }
+                }
+                for n in [$t::INFINITY, $t::NEG_INFINITY, $t::MAX, -$t::MAX, 1e9, -1e9] {
+                    let mut got = [0.0 as $t; $n];
+                    $lanes::splat(1.75)
+                        .scale_pow2_floor($lanes::splat(n))
+                        .store(&mut got);
+                    assert_eq!(
+                        got[0].to_bits(),
+                        (1.75 as $t).scale_pow2_floor(n).to_bits(),
+                        "1.75·2^⌊{n}⌋"
+                    );
+                }
+                let mut got = [0.0 as $t; $n];
+                $lanes::splat($t::NAN)
+                    .scale_pow2_floor($lanes::splat($t::INFINITY))
+                    .store(&mut got);
+                assert_eq!(got[0], $t::INFINITY, "scalef(NaN, +∞)");
+                assert_eq!(
+                    $t::NAN.scale_pow2_floor($t::INFINITY),
+                    $t::INFINITY,
+                    "the default's"
+                );
+            }
+        };
+    }
+
+    compare_ops!(compare_f32_ops, F32x16, f32, 16, f32_probe, 19, 600.0, 37.5);
+    compare_ops!(compare_f64_ops, F64x8, f64, 8, f64_probe, 48, 4400.0, 301.5);
 }

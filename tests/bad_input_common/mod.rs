@@ -1084,11 +1084,11 @@ pub fn n_dot_h_squared<T: Real>(c: &Cos) -> f64 {
     }
 }
 
-/// `x^α` of the lobe for `x = max(cos, 0)`: NaN for a NaN or infinite `x`
-/// (documented: such a cosine makes the lobe NaN, also for `α = 0`), else
-/// `x^α` with `x⁰ = 1`, rounded.
+/// `x^α` of the lobe for `x = max(cos, 0)`: NaN for a NaN `x`, and for an
+/// infinite one at `α = 0` (documented: such a cosine shows through
+/// `x⁰ = 1`); else `x^α` (`+∞^α = +∞`), rounded.
 pub fn lobe_pow<T: Real>(x: f64, alpha: f64) -> f64 {
-    if !x.is_finite() {
+    if x.is_nan() || (alpha == 0.0 && x.is_infinite()) {
         f64::NAN
     } else {
         r::<T>(x.powf(alpha))

@@ -425,8 +425,8 @@ pub fn available_backends(what: &str) -> Vec<Backend> {
 // `x^0`), and `+∞` from an overflowing `x^α` of finite inputs must be `+∞`
 // (documented); those are *strict*. Values computed from ±∞ inputs are not
 // specified beyond IEEE arithmetic of *some* arrangement of the formula
-// (`∞ − ∞` may or may not occur: the lobe adds `x − x` so that `+∞^α`
-// becomes NaN), so they are *lenient*: the result must be non-finite (every
+// (`∞ − ∞` may or may not occur; `+∞^α = +∞` for `α > 0`, and at `α = 0`
+// the lobe adds `x − x` so that `+∞^0` becomes NaN), so they are *lenient*: the result must be non-finite (every
 // later operation keeps a `+∞`/NaN non-finite). Where the sign of an
 // infinity is uncertain (`∞` times a value that may be 0 or negative,
 // after which `max(−∞, 0) = 0`) the outcome is "unknown": counted, never
