@@ -201,8 +201,8 @@ pub trait Lane:
 
     /// `self·2^⌊n⌋`, rounded once (`±∞` past the largest finite value, a
     /// subnormal or 0 below the smallest normal), for `self ∈ [½, 2)` and
-    /// any `n` but NaN; `+∞` for `n = +∞` and a NaN `self` (as `scalef`);
-    /// unspecified otherwise.
+    /// any `n` but NaN; for a NaN `self`, NaN for a finite or NaN `n` and
+    /// `+∞` for `n = +∞` (as `scalef`); unspecified otherwise.
     ///
     /// AVX-512's `scalef`; the default clamps `⌊n⌋` to where the result is
     /// 0 or ±∞ anyway and multiplies by two normal powers of two (the first
@@ -238,6 +238,7 @@ pub trait Lane:
     #[must_use]
     #[inline(always)]
     fn lookup16<const SHIFT: u32>(self, table: &[Self::Scalar; 16]) -> Self {
+        const { assert!(SHIFT as usize + 4 <= 8 * core::mem::size_of::<Self::Scalar>()) };
         self.map_lanes(|value| table[value.nibble(SHIFT)])
     }
 
@@ -263,8 +264,9 @@ pub trait Lane:
     #[must_use]
     fn pow_accurate(self, exponent: Self::Scalar) -> Self;
 
-    /// `self^exponent` in the fast tier's polynomial path (see [`crate::pow`];
-    /// the repeated-squaring path for integral exponents is chosen per batch):
+    /// `self^exponent` in the fast tier without its repeated squaring (see
+    /// [`crate::pow`]; that path for integral exponents is chosen per batch):
+    /// the tables for `f32`, the polynomials for `f64`;
     /// relative error ≤ 1e-5 where the result is ≥ 2^−20, absolute ≤ 1e-11
     /// below, with the same special cases as
     /// [`pow_accurate`](Self::pow_accurate).
@@ -429,8 +431,8 @@ impl_scalar_lane!(
 /// Two lane values side by side, operated on together: a lane type of
 /// `2·L::LANES` lanes whose every operation is two independent ones.
 ///
-/// Why: each chunk's `pow` is one long dependency chain (two Horner
-/// polynomials, ~130 cycles of latency on AVX-512), and the out-of-order
+/// Why: each chunk's `pow` is one long dependency chain (two polynomials
+/// and, in the fast tier, table lookups between them), and the out-of-order
 /// window holds too few chunks to hide it; executing two chunks'
 /// instructions interleaved, op by op, doubles the work in flight. The
 /// results are exactly those of `L` lane by lane.

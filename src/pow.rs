@@ -19,7 +19,8 @@
 //!    permute each on AVX-512);
 //! 2. `r = m·T_j − 1 ∈ [−1/32, 1/16]` (one fused rounding) and `log2 x =
 //!    (e + L_j) + r·P(r)`, `P` of degree 3;
-//! 3. `y = α·log2 x` is never rounded: one multiply-add with `1.5·2^19`
+//! 3. `y = α·log2 x` is never rounded (with FMA; once otherwise, a relative
+//!    `≈ ln2·|y|·2^-24` of the result): one multiply-add with `1.5·2^19`
 //!    gives `n = round(16y)/16`, a second `f = y − n ∈ [−1/32, 1/32]`;
 //! 4. `2^y = 2^(n − ⌊n⌋)·(1 + f·Q(f))·2^⌊n⌋`: the sixteenth looked up by the
 //!    low bits of the first sum, `Q` of degree 1, `scalef` for the rest.
@@ -36,7 +37,7 @@
 //! | tier | `f32` lanes | `f64` lanes |
 //! |---|---|---|
 //! | [accurate](PowTier::Accurate) | steps 1–4 in `f64` (`P` degree 12, rel. 1.9e-11; `Q` degree 6, rel. 2.7e-10), one rounding to `f32`: **≤ 1 ULP** | the platform's/`libm`'s `pow` per lane: ≤ 1 ULP |
-//! | [fast](PowTier::Fast) | the tables (`P` rel. 1.3e-7, `Q` rel. 3.9e-5 of `(2^f−1)/f`, 8.5e-7 of `2^f`; measured max. rel. 2.4e-6 at α = 37.5 over every 97th `f32` of `[0, 1]`): **rel. ≤ 1e-5** where `x^α ≥ 2^−20`, abs. ≤ 1e-11 below; integral `α ≤ 128` by repeated squaring (rel. ≤ `(α−1)·2^−24`) | steps 1–4 in `f64` with the accurate polynomials: rel. ≤ 2e-8 |
+//! | [fast](PowTier::Fast) | the tables (`P` rel. 1.3e-7, `Q` rel. 3.9e-5 of `(2^f−1)/f`, 8.5e-7 of `2^f`; exhaustive max. rel. 2.4e-6 at α = 37.5, 3.9e-6 at α = 1000): **rel. ≤ 1e-5** where `x^α ≥ 2^−20`, abs. ≤ 1e-11 below; integral `α ≤ 128` by repeated squaring (rel. ≤ `(α−1)·2^−24`) | steps 1–4 in `f64` with the accurate polynomials: rel. ≤ 2e-8 |
 //!
 //! The fast tier's budget: a relative error `δ` of `log2 x` is an error
 //! `δ·|y|` of `y`, and `|y| ≤ 20` where the result is `≥ 2^−20`, so the
@@ -67,8 +68,8 @@
 //! - accurate tier: the polynomial steps on two `f64` registers (13 + 7
 //!   polynomial terms each) plus 4 conversions: ~3.5x the fast tier's work.
 //!
-//! Each register's chain from its loads to its store is long (~100 cycles
-//! of latency: the dot products ~16, `pow` the rest), so a single register
+//! Each register's chain from its loads to its store is long (the dot
+//! products ~16 cycles of latency, `pow` several times that), so a single register
 //! at a time would leave the two FMA ports mostly idle. With the choices
 //! below the kernels run close to the ports' throughput instead: measured
 //! (fifth session, 1 Ki samples, minimum of repeated calls) the fast tier
@@ -87,7 +88,8 @@
 //!   timings, 1 Ki samples: 1.96 → 1.72 ns per sample). The fast tier's
 //!   short polynomials use Horner's (fewest instructions);
 //! - integral exponents take `⌈log2 α⌉ + popcount(α) − 1` multiplications
-//!   instead (α = 32: 5), about half the fast tier's time.
+//!   instead (α = 32: 5): 0.30 against 0.42 ns/sample for α = 37.5 (fifth
+//!   session, minimum of repeated calls).
 //!
 //! What would go further: the same tables in `f64` for the accurate tier
 //! (`P` of degree ~8 on `[−1/32, 1/16]` instead of 12, `Q` of degree 3 on
@@ -106,7 +108,9 @@
 //!   2^-12)^n·2^−126 ≤ 1.04·2^−126` (absolute error < 5e-40); the fast
 //!   tier's tables flush where `n ≤ −126`, which includes the normal
 //!   results below `2^(−126+1/32) ≈ 1.022·2^−126`;
-//! - NaN gives NaN, a NaN exponent too; `+∞` gives `+∞`.
+//! - NaN gives NaN, a NaN exponent too; `+∞` gives `+∞`;
+//! - `α = +∞` is outside the domain: `x^∞ = 0` for `x < 1`; `1^∞` is NaN in
+//!   the fast tier's tables (`0·∞`); the models reject an infinite `α`.
 //!
 //! Outside the domain (`x > 1` from non-unit inputs) the same formula runs,
 //! with `y = α·log2 x > 0`: the accurate tier stays within 1 ULP up to the
@@ -218,7 +222,9 @@ impl<T: Real> FastPow<T> {
 impl<T: Real> PowFn<T> for LibmPow {
     #[inline(always)]
     fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L {
-        x.map_lanes(|s| Real::powf(s, exponent))
+        // `+ 0` turns a −0 base into +0, so that `(−0)^α = +0` as in the
+        // batch tiers (`powf(−0, odd n)` is −0).
+        x.map_lanes(|s| Real::powf(s + T::ZERO, exponent))
     }
 }
 
@@ -565,7 +571,7 @@ const SIXTEENTHS_MAGIC: f32 = 786_432.0;
 ///
 /// - `x = m·2^e`, `m ∈ [1, 2)` in sub-interval `j` (its top four bits);
 ///   `r = m·T_j − 1` (one rounding), `log2 x = (e + L_j) + r·P(r)`;
-/// - `y = α·log2 x` is never rounded: `n = round(16y)/16` comes from one
+/// - `y = α·log2 x` is never rounded (with FMA): `n = round(16y)/16` comes from one
 ///   multiply-add with [`SIXTEENTHS_MAGIC`], `f = y − n ∈ [−1/32, 1/32]`
 ///   from another;
 /// - `2^y = 2^(n − ⌊n⌋)·(1 + f·Q(f))·2^⌊n⌋`, the first factor looked up
@@ -575,8 +581,8 @@ const SIXTEENTHS_MAGIC: f32 = 786_432.0;
 ///
 /// Special values need no selects of their own: `x = ±0` has `e = −∞`, so
 /// `n = −∞` and the flush gives `+0`; NaN propagates; `x = +∞` has `n = +∞`
-/// and gives `+∞` (`f` is NaN there, but `scale_pow2_floor` by `2^+∞` is
-/// `+∞` for any value: AVX-512's `scalef`, which the other backends match);
+/// and gives `+∞` (`f` is NaN there, but `scale_pow2_floor` of a NaN by
+/// `2^+∞` is `+∞`: AVX-512's `scalef`, which the other backends match);
 /// results past the largest `f32` overflow to `+∞` in the scaling
 /// (`1 + f·Q(f) > 0` for any `f`, so never `−∞`).
 #[inline(always)]

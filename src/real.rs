@@ -86,7 +86,8 @@ pub trait Real:
     #[doc(hidden)]
     const MAX_EXP_POW2: Self;
     /// `log2` of the power of two that lifts every subnormal into the
-    /// normal range (24 for `f32`, 54 for `f64`).
+    /// normal range (25 for `f32`, 54 for `f64`: the significand's digits
+    /// plus one).
     #[doc(hidden)]
     const SUBNORMAL_SCALE_LOG2: Self;
     /// The least mantissa `m ∈ [1, 2)` whose product with `√2` (both

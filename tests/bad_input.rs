@@ -1652,7 +1652,7 @@ where
                 Row::PosInf | Row::Max => Check::PosInf,
                 Row::NegInf => Check::Bits(0.0),
                 Row::PosZero | Row::NegZero | Row::Subnormal => Check::Exact(1.5),
-                // 1.5·2^(1 − max_exp) is normal, 1.5·2^(−max_exp) subnormal
+                // 1.5·2^(2 − max_exp) is normal, 1.5·2^(−max_exp) subnormal
                 // (and exact).
                 Row::AtLimit | Row::PastLimit => Check::Exact(1.5 * 2f64.powf(x.floor())),
                 _ => Check::Any,

@@ -356,10 +356,11 @@ fn bases_above_one() {
 /// The fast tier outside the domain `[0, 1]`: the docs give its bound as
 /// "rel. ≤ 1e-5 where x^α ≥ 2^−20" and say that outside the domain "the
 /// same formula runs: accurate while y < 127". Read literally that is
-/// relative `1e-5` up to `y = 127`; the polynomial path's error grows with
-/// `y` (the `f32` rounding of `y = α·log2 x` alone is `≈ ln2·|y|·2^-24`
-/// relative), so large `y` exceed it. A case found by the property test,
-/// then a scan over `y`.
+/// relative `1e-5` up to `y = 127`; the fast path's error grows with `y`
+/// (a relative error `δ` of `log2 x` is `ln2·|y|·δ` of the result; without
+/// FMA the rounding of `y` adds `≈ ln2·|y|·2^-24`), so large `y` exceed it:
+/// the docs give 2e-5 there. A case found by the property test, then a
+/// scan over `y`.
 #[test]
 fn fast_tier_above_one() {
     let mut worst = (0.0f64, 0.0f32, 0.0f32, 0.0f64);
@@ -414,15 +415,15 @@ fn overflow_beyond_y_127_is_infinite_as_documented() {
         let got = eval(route, &[1.5], alpha_below as f32)[0];
         check(route, 1.5, alpha_below as f32, got).unwrap();
         // y = 127.5 (1.5^α, and x^128 for an integral α): finite, below
-        // f32::MAX. Documented: +∞ on the fast polynomial path (from
-        // y ≥ 127), else the value within the tier's bound.
+        // f32::MAX. Documented: the value within the tier's bound (+∞ only
+        // past the largest finite result).
         let alpha = (127.5 / 1.5f64.log2()) as f32;
         let x128 = (2f64.powf(127.5 / 128.0)) as f32;
         for (x, a) in [(1.5f32, alpha), (x128, 128.0)] {
             let got = eval(route, &[x], a)[0];
-            if got != f32::INFINITY && check(route, x, a, got).is_err() {
+            if check(route, x, a, got).is_err() {
                 violations.push(format!(
-                    "{route}: {x}^{a} (y = {:.3}) = {got:e}, documented +∞ or within the tier's bound",
+                    "{route}: {x}^{a} (y = {:.3}) = {got:e}, documented within the tier's bound",
                     f64::from(a) * f64::from(x).log2()
                 ));
             }
@@ -432,7 +433,7 @@ fn overflow_beyond_y_127_is_infinite_as_documented() {
     }
     assert!(
         violations.is_empty(),
-        "documented `+∞ from y ≥ 127` violated:\n{}",
+        "documented finite results up to f32::MAX violated:\n{}",
         violations.join("\n")
     );
 }

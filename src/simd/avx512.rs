@@ -671,7 +671,16 @@ mod tests {
                     let ns: [$t; $n] = core::array::from_fn(|i| {
                         (c as $t * 0.37 + i as $t * $step) % $span - $span / 2.0
                     });
-                    let bases = ms.map(|v| if v.is_finite() { v } else { 1.5 });
+                    // Bases in [½, 2): the mantissas, every other one times
+                    // 0.6 (the pow scales values in [0.978, 2)).
+                    let bases: [$t; $n] = core::array::from_fn(|i| {
+                        let m = if ms[i].is_finite() { ms[i] } else { 1.5 };
+                        if i % 2 == 1 {
+                            m * 0.6
+                        } else {
+                            m
+                        }
+                    });
                     $lanes::load(&bases)
                         .scale_pow2_floor($lanes::load(&ns))
                         .store(&mut sc);

@@ -686,15 +686,13 @@ impl PowModel {
     }
 
     /// Where `x^α` overflows to `+∞`: `(documented, finite_up_to)`. Exact
-    /// results at or above `documented` are `+∞` by the docs ("accurate
-    /// while y < 127, +∞ from there on" for `f32`, `y ≥ 1023` for the `f64`
+    /// results at or above `documented` are `+∞` (`y ≥ 1023` for the `f64`
     /// fast tier; `powf` overflows); `finite_up_to` is where a finite result
-    /// is still accepted. The accurate `f32` tier works in `f64` and in
-    /// fact returns the correctly rounded finite value up to `f32::MAX`,
-    /// and so does the fast tier's repeated squaring for integral `α ≤ 128`
-    /// (IEEE products); both are pinned, against the docs, by
-    /// `tests/pow.rs`. So both outcomes are accepted in `[2^127, 2^128)`,
-    /// the documented `+∞` as the primary one.
+    /// is still accepted. The `f32` tiers return the finite value up to
+    /// `f32::MAX` (the accurate tier works in `f64`, the fast tier's tables
+    /// overflow in `scalef`, its repeated squaring in IEEE products), as
+    /// `tests/pow.rs` pins; the older documented `+∞` from `y ≥ 127` is
+    /// still accepted in `[2^127, 2^128)` as the primary outcome.
     fn overflow(self) -> (f64, f64) {
         match self {
             Self::Accurate32 => (2f64.powi(127), 2f64.powi(128)),
