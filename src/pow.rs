@@ -159,18 +159,16 @@ pub struct AccuratePow;
 #[doc(hidden)]
 #[derive(Clone, Copy, Debug)]
 pub struct FastPow<T> {
-    path: FastPath,
-    /// Bases below this give 0 on the squaring path: every subnormal
-    /// result, and the normal ones below `(1 + 2^-12)^n·2^−126`
-    /// (≤ 1.04·2^−126).
-    threshold: T,
+    path: FastPath<T>,
 }
 
 /// The fast tier's path for one exponent.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum FastPath {
-    /// `n` for an integral exponent `n ∈ [1, 128]` in `f32`: repeated squaring.
-    Squaring(u32),
+#[derive(Clone, Copy, Debug)]
+enum FastPath<T> {
+    /// An integral exponent `n ∈ [1, 128]` in `f32`: repeated squaring.
+    /// Bases below `threshold` give 0: every subnormal result, and the
+    /// normal ones below `(1 + 2^-12)^n·2^−126` (≤ 1.04·2^−126).
+    Squaring { n: u32, threshold: T },
     /// `α > 0` in `f32`: the tables.
     Table,
     /// Any other exponent (`0`, NaN, or `f64` lanes): [`Lane::pow_fast`].
@@ -203,8 +201,7 @@ impl<T: Real> FastPow<T> {
                 <f64 as Real>::exp2(-126.0 / f64::from(n)) * (1.0 + <f64 as Real>::exp2(-12.0)),
             );
             Self {
-                path: FastPath::Squaring(n),
-                threshold,
+                path: FastPath::Squaring { n, threshold },
             }
         } else {
             Self {
@@ -213,7 +210,6 @@ impl<T: Real> FastPow<T> {
                 } else {
                     FastPath::Lanes
                 },
-                threshold: T::ZERO,
             }
         }
     }
@@ -239,7 +235,7 @@ impl<T: Real> PowFn<T> for FastPow<T> {
     #[inline(always)]
     fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L {
         match self.path {
-            FastPath::Squaring(n) => pow_integer(x, n, self.threshold),
+            FastPath::Squaring { n, threshold } => pow_integer(x, n, threshold),
             FastPath::Table => T::pow_table_lanes(x, exponent),
             FastPath::Lanes => x.pow_fast(exponent),
         }
