@@ -409,8 +409,10 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
     type Output = ();
     #[inline(always)]
     fn run<L: Lane<Scalar = T>>(self) {
+        // Four registers per step in both tiers: their `pow` chains
+        // interleave (see "What costs the time" in the `pow` module).
         match self.tier {
-            PowTier::Accurate => shade::<Pair<L>, M, _>(self, AccuratePow),
+            PowTier::Accurate => shade::<Pair<Pair<L>>, M, _>(self, AccuratePow),
             PowTier::Fast => {
                 let pow = FastPow::new(self.model.lobe_exponent());
                 shade::<Pair<Pair<L>>, M, _>(self, pow)

@@ -4,14 +4,15 @@
 //! `powf`'s, so both tiers compute `x^α = 2^(α·log2 x)` over [`Lane`]
 //! operations, with polynomials fitted on reduced ranges
 //! (`tools/fit_pow.py` regenerates the coefficients and tables). The
-//! polynomial algorithm (accurate tier, and the fast tier in `f64`):
+//! polynomial algorithm (the fast tier on `f64` lanes):
 //!
 //! 1. `x = m·2^e` with `m ∈ [√½, √2)` (subnormal `x` pre-scaled by `2^s`);
 //! 2. `log2 x = e + t·P(t)`, `t = m − 1`, `P ≈ log2(1+t)/t`;
 //! 3. `y = α·log2 x`, `k = round(y)`, `f = y − k ∈ [−½, ½]` (exact);
 //! 4. `2^y = (1 + f·Q(f))·2^k`, `Q ≈ (2^f − 1)/f`, so `2^0 = 1` exactly.
 //!
-//! The fast `f32` tier is table-driven instead (`pow_table` in the source):
+//! The `f32` tiers are table-driven instead (`pow_table` in the source; the
+//! accurate tier runs the same steps in `f64`, `pow_table_wide`):
 //!
 //! 1. `x = m·2^e`, `m ∈ [1, 2)` (`getexp`/`getmant` on AVX-512, exact for
 //!    subnormals); the top four bits of `m` pick one of 16 sub-intervals
@@ -36,7 +37,7 @@
 //!
 //! | tier | `f32` lanes | `f64` lanes |
 //! |---|---|---|
-//! | [accurate](PowTier::Accurate) | steps 1–4 in `f64` (`P` degree 12, rel. 1.9e-11; `Q` degree 6, rel. 2.7e-10), one rounding to `f32`: **≤ 1 ULP** | the platform's/`libm`'s `pow` per lane: ≤ 1 ULP |
+//! | [accurate](PowTier::Accurate) | the tables in `f64` (`P` degree 5, rel. 4.4e-11; `Q` degree 2, rel. 2.3e-9 of `2^f`), one rounding to `f32`: **≤ 1 ULP** | the platform's/`libm`'s `pow` per lane: ≤ 1 ULP |
 //! | [fast](PowTier::Fast) | the tables (`P` rel. 1.3e-7, `Q` rel. 3.9e-5 of `(2^f−1)/f`, 8.5e-7 of `2^f`; exhaustive max. rel. 2.4e-6 at α = 37.5, 3.9e-6 at α = 1000): **rel. ≤ 1e-5** where `x^α ≥ 2^−20`, abs. ≤ 1e-11 below; integral `α ≤ 128` by repeated squaring (rel. ≤ `(α−1)·2^−24`) | steps 1–4 in `f64` with the accurate polynomials: rel. ≤ 2e-8 |
 //!
 //! The fast tier's budget: a relative error `δ` of `log2 x` is an error
@@ -47,11 +48,14 @@
 //! Why the accurate `f32` tier works in `f64`: an error `δ` in `y` is a
 //! relative error `ln2·δ` in `2^y`, and `|y|` reaches 126 before the result
 //! leaves the normal range, so `f32` needs `log2 x` to ~3e-10 relative —
-//! beyond `f32`'s own precision. In `f64` the total error before the final
-//! rounding is ≤ 126·1.9e-11·ln2 + 3e-10·½ ≈ 1.8e-9 relative (≤ 0.03 ULP of
-//! `f32`), so the result is the correctly rounded one or its neighbour
-//! (≤ 1 ULP; the correctly rounded `f32` of an `f64` `powf` is the oracle,
-//! and double rounding can only matter within 2^-29 ULP of a midpoint).
+//! beyond `f32`'s own precision. In `f64`, with the fast tier's sub-intervals
+//! (every `r` exact) and `P` of degree 5, the total error before the final
+//! rounding is ≤ 127·ln2·2·4.4e-11 + 2.3e-9 + a few `f64` roundings ≈
+//! 1.1e-8 relative (≤ 0.19 of the `2^-24` that any rounding of a value within
+//! `2^-24` relative of the exact one stays within), so the result is the
+//! correctly rounded one or its neighbour (≤ 1 ULP; the correctly rounded
+//! `f32` of an `f64` `powf` is the oracle, and double rounding can only
+//! matter within 2^-29 ULP of a midpoint).
 //!
 //! # What costs the time
 //!
@@ -65,8 +69,14 @@
 //!   `scalef`'s zero-masking); against ~19 for the rest of Phong (three dot
 //!   products, `R·V`, clamps, the diffuse term, the no-highlight select)
 //!   and 6 loads. The polynomial algorithm took ~39;
-//! - accurate tier: the polynomial steps on two `f64` registers (13 + 7
-//!   polynomial terms each) plus 4 conversions: ~3.5x the fast tier's work.
+//! - accurate tier: per `f64` register (two per register of samples) ~26:
+//!   `getexp`, `getmant`, a shift and two two-register permutes (`vpermt2pd`,
+//!   each with a copy of the table register it overwrites), 7 multiply-adds
+//!   and an addition for `log2 x`, 3 for `n` and `f`, a permute, 4 for the
+//!   sixteenth times `1 + f·Q(f)`, `scalef`, two compares (one select folds
+//!   into `scalef`, the other is a masked move); plus 4 conversions: ~2.6x
+//!   the fast tier's work (the polynomial algorithm it replaced, `P` of
+//!   degree 12 and `Q` of degree 6 by Estrin's scheme, ~3.5x).
 //!
 //! Each register's chain from its loads to its store is long (the dot
 //! products ~16 cycles of latency, `pow` several times that), so a single register
@@ -79,21 +89,22 @@
 //! left to gain is fewer instructions.
 //! The three choices:
 //!
-//! - the batch driver runs the kernels on [`Pair`](crate::Pair) lanes, two
-//!   registers (four in the fast tier) whose instructions interleave op by
-//!   op: 1.2x–1.3x on the AVX-512 machine this was tuned on;
-//! - the accurate tier's polynomials are evaluated by Estrin's scheme, not
-//!   Horner's: `P`'s chain is 4 multiply-adds instead of 8 (`Q`'s 3 instead
-//!   of 4), for three more multiplications: about 10% faster (min-of-200
-//!   timings, 1 Ki samples: 1.96 → 1.72 ns per sample). The fast tier's
-//!   short polynomials use Horner's (fewest instructions);
+//! - the batch driver runs the kernels on [`Pair`](crate::Pair) lanes, four
+//!   registers whose instructions interleave op by op (eight `f64`
+//!   registers in the accurate tier): 1.2x–1.3x on the AVX-512 machine this
+//!   was tuned on; for the accurate tier four registers against two: 0.82–0.90
+//!   against 0.96 ns/sample (sixth session, minimum of repeated calls), two
+//!   against one 0.96 against 1.11–1.23;
+//! - the fast `f64` tier's long polynomials are evaluated by Estrin's
+//!   scheme, not Horner's: `P`'s chain is 4 multiply-adds instead of 8
+//!   (`Q`'s 3 instead of 4), for three more multiplications (about 10%
+//!   faster when the accurate `f32` tier used them, 1.96 → 1.72 ns per
+//!   sample). The tables' short polynomials use Horner's (fewest
+//!   instructions);
 //! - integral exponents take `⌈log2 α⌉ + popcount(α) − 1` multiplications
 //!   instead (α = 32: 5): 0.30 against 0.42 ns/sample for α = 37.5 (fifth
 //!   session, minimum of repeated calls).
 //!
-//! What would go further: the same tables in `f64` for the accurate tier
-//! (`P` of degree ~8 on `[−1/32, 1/16]` instead of 12, `Q` of degree 3 on
-//! `[−1/32, 1/32]` instead of 6).
 //! `BENCHMARKS.md` has the measured table.
 //!
 //! # Special cases (both tiers, every backend)
@@ -398,7 +409,7 @@ const FAST_F32: FastTables = FastTables {
 };
 
 #[allow(clippy::approx_constant, clippy::excessive_precision)]
-const ACCURATE_F64: Poly<f64, 13, 7> = Poly {
+const POLY_F64: Poly<f64, 13, 7> = Poly {
     log2: [
         1.442_695_040_870_879_4,
         -0.721_347_520_963_155_2,
@@ -423,6 +434,92 @@ const ACCURATE_F64: Poly<f64, 13, 7> = Poly {
         0.000_154_614_446_985_691_3,
         0.000_015_297_323_760_701_074,
     ],
+};
+
+/// The accurate `f32` tier's tables and polynomials, in `f64`
+/// (`tools/fit_pow.py`), on the fast tier's 16 sub-intervals.
+struct AccurateTables {
+    /// `T_j`: the fast tier's (`f32` values, so `m·T_j` is exact in `f64`).
+    recip: [f64; 16],
+    /// `L_j = −log2 T_j`, rounded to `f64`.
+    log2_recip: [f64; 16],
+    /// `P(r) ≈ log2(1+r)/r` on `r ∈ [−1/32, 1/16]`, lowest degree first.
+    log2: [f64; 6],
+    /// `2^(j/16)`, rounded to `f64`.
+    exp2_sixteenths: [f64; 16],
+    /// `Q(f) ≈ (2^f − 1)/f` on `f ∈ [−1/32, 1/32]`, lowest degree first.
+    exp2: [f64; 3],
+}
+
+#[allow(
+    clippy::approx_constant,
+    clippy::excessive_precision,
+    clippy::unreadable_literal
+)]
+const ACCURATE_F64: AccurateTables = AccurateTables {
+    recip: [
+        1.0,
+        0.9141800999641418,
+        0.864696204662323,
+        0.8205010294914246,
+        0.7804515361785889,
+        0.7441802620887756,
+        0.7112435698509216,
+        0.6807578206062317,
+        0.6530516147613525,
+        0.6274859309196472,
+        0.6039491891860962,
+        0.5819737911224365,
+        0.5612552165985107,
+        0.5425108671188354,
+        0.5245746970176697,
+        0.5,
+    ],
+    log2_recip: [
+        0.0,
+        0.12944968044718935,
+        0.20973473787172384,
+        0.2854229509823279,
+        0.35761904716289433,
+        0.42627596855196165,
+        0.4915843904011784,
+        0.5547864437144815,
+        0.6147310733798677,
+        0.6723449826287345,
+        0.7275009155236717,
+        0.7809739112883114,
+        0.8332711458116151,
+        0.8822760581939726,
+        0.9307798743365329,
+        1.0,
+    ],
+    log2: [
+        1.4426950408604686,
+        -0.7213475127701544,
+        0.48089857226619787,
+        -0.3606986593917939,
+        0.2884910231447673,
+        -0.2225520957194905,
+    ],
+    exp2_sixteenths: [
+        1.0,
+        1.0442737824274138,
+        1.0905077326652577,
+        1.1387886347566916,
+        1.189207115002721,
+        1.241857812073484,
+        1.2968395546510096,
+        1.3542555469368927,
+        1.4142135623730951,
+        1.4768261459394993,
+        1.5422108254079407,
+        1.6104903319492543,
+        1.681792830507429,
+        1.7562521603732995,
+        1.8340080864093424,
+        1.9152065613971474,
+    ],
+    exp2: [0.6931471805599453, 0.2402335515698872, 0.05550508525196963],
 };
 
 /// `c[0] + c[1]·x + … + c[N−1]·x^(N−1)` by Estrin's scheme, with fusable
@@ -617,7 +714,8 @@ fn pow_table<L: Lane<Scalar = f32>>(x: L, alpha: f32, tables: &FastTables) -> L 
     )
 }
 
-/// Accurate tier, `f32` lanes: the algorithm in `f64`, rounded once.
+/// Accurate tier, `f32` lanes: the table-driven algorithm in `f64`
+/// ([`pow_table_wide`]), rounded once.
 #[inline(always)]
 pub(crate) fn accurate_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
     if alpha.is_nan() {
@@ -626,10 +724,22 @@ pub(crate) fn accurate_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
     if alpha == 0.0 {
         return L::splat(1.0);
     }
+    if alpha > ACCURATE_TABLE_MAX_EXPONENT {
+        // Past the range where `round(16y)/16` is exact (see the bound's
+        // docs); every result there is 0, 1 or +∞ anyway.
+        return x.map_wide(&AccurateLaneByLane {
+            alpha: f64::from(alpha),
+        });
+    }
     x.map_wide(&AccurateInF64 {
         alpha: f64::from(alpha),
     })
 }
+
+/// The largest `α` the accurate `f32` tier's tables take: `|y| ≤ 149·α <
+/// 2^41` keeps `16y + 1.5·2^52` (the sixteenths' magic sum) inside the
+/// binade where its last four bits are `y`'s sixteenths.
+const ACCURATE_TABLE_MAX_EXPONENT: f32 = 4_294_967_296.0;
 
 /// The accurate `f32` tier's work on the widened lanes.
 struct AccurateInF64 {
@@ -639,15 +749,85 @@ struct AccurateInF64 {
 impl<W: Lane<Scalar = f64>> WideFn<W> for AccurateInF64 {
     #[inline(always)]
     fn call(&self, wide: W) -> W {
-        let r = pow_poly(wide, self.alpha, &ACCURATE_F64, -127.0);
-        // Flush in f64 on the result itself, so that the f32 conversion never
-        // produces a subnormal (a slow path on x86) and the boundary is exact.
-        W::select(
-            r.lt(W::splat(f64::from(f32::MIN_POSITIVE))),
-            W::splat(0.0),
-            r,
-        )
+        pow_table_wide(wide, self.alpha, &ACCURATE_F64)
     }
+}
+
+/// The accurate `f32` tier for exponents past [`ACCURATE_TABLE_MAX_EXPONENT`]:
+/// `f64` `pow` lane by lane, flushed like the tables.
+struct AccurateLaneByLane {
+    alpha: f64,
+}
+
+impl<W: Lane<Scalar = f64>> WideFn<W> for AccurateLaneByLane {
+    #[inline(always)]
+    fn call(&self, wide: W) -> W {
+        let alpha = self.alpha;
+        wide.map_lanes(|x| {
+            let r = Real::powf(x.max(0.0), alpha);
+            if r < f64::from(f32::MIN_POSITIVE) {
+                0.0
+            } else {
+                r
+            }
+        })
+    }
+}
+
+/// `1.5·2^48`: adding it rounds an `f64` to a multiple of 1/16 and leaves
+/// that multiple's sixteenths in the sum's low four bits (for sums in
+/// `[2^48, 2^49)`, i.e. `|y| < 2^47`).
+const SIXTEENTHS_MAGIC_F64: f64 = 422_212_465_065_984.0;
+
+/// The accurate `f32` tier, on `f32` values widened to `f64` (so every
+/// input is normal or 0): the fast tier's table algorithm ([`pow_table`])
+/// with `f64` tables and longer polynomials, for `0 < α ≤ 2^32`.
+///
+/// - `x = m·2^e`; `r = m·T_j − 1` with the fast tier's `T_j` (`f32`s:
+///   `m·T_j` has at most 48 bits, so `r` is exact with or without a fused
+///   multiply-add, on every backend); `log2 x = (e + L_j) + r·P(r)`, `P` of
+///   degree 5 (relative error 4.4e-11 on `[−1/32, 1/16]`);
+/// - `n = round(16y)/16` by the magic sum, `f = y − n ∈ [−1/32, 1/32]`;
+/// - `2^y = 2^(n−⌊n⌋)·(1 + f·Q(f))·2^⌊n⌋`, `Q` of degree 2 (relative
+///   error 2.3e-9 of `2^f`).
+///
+/// The error before the final rounding to `f32`, relative: `ln2·|y|·δ` from
+/// `log2 x`'s relative error `δ ≤ 2·4.4e-11` (twice `P`'s where `e + L_j`
+/// and `r·P(r)` partly cancel) with `|y| ≤ 127` where the result is a
+/// normal `f32`, plus `Q`'s 2.3e-9 and a few `f64` roundings: ≤ 1.1e-8,
+/// under 0.19 of the `2^-24` that keeps the rounded result within 1 ULP of
+/// the correctly rounded one.
+///
+/// Results below `2^−126` become `+0`, decided on the `f64` result itself
+/// (exact boundary; the `f32` conversion never makes a subnormal); lanes
+/// with `n < −1000` are zeroed before that, so the `f64` scaling never
+/// makes a subnormal either, and `x = 0` (`n = −∞`, `f` NaN) gives `+0`.
+/// NaN propagates; `x = +∞` gives `+∞` (as in [`pow_table`]).
+#[inline(always)]
+fn pow_table_wide<W: Lane<Scalar = f64>>(x: W, alpha: f64, tables: &AccurateTables) -> W {
+    let one = W::splat(1.0);
+    let zero = W::splat(0.0);
+    let (e, m) = x.frexp();
+    let r = W::mul_sub(m, m.lookup16::<48>(&tables.recip), one);
+    let log2_centre = m.lookup16::<48>(&tables.log2_recip);
+    let log2_x = W::mul_add(r, horner(r, &tables.log2), e + log2_centre);
+
+    let alpha = W::splat(alpha);
+    let magic = W::splat(SIXTEENTHS_MAGIC_F64);
+    let sum = W::mul_add(log2_x, alpha, magic);
+    let n = sum - magic;
+    let f = W::mul_sub(log2_x, alpha, n);
+    let sixteenths = sum.lookup16::<0>(&tables.exp2_sixteenths);
+    let q = horner(f, &tables.exp2);
+    let result = W::mul_add(sixteenths * f, q, sixteenths).scale_pow2_floor(n);
+    // True arms kept (a NaN `n` keeps its NaN result): on AVX-512 the
+    // first select folds into `scalef`'s zero-masking.
+    let result = W::select(n.not_lt(W::splat(-1000.0)), result, zero);
+    W::select(
+        result.not_lt(W::splat(f64::from(f32::MIN_POSITIVE))),
+        result,
+        zero,
+    )
 }
 
 /// Fast tier, `f64` lanes: the accurate polynomials in `f64`.
@@ -659,7 +839,7 @@ pub(crate) fn fast_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64) -> L {
     if alpha == 0.0 {
         return L::splat(1.0);
     }
-    pow_poly(x, alpha, &ACCURATE_F64, -1022.0)
+    pow_poly(x, alpha, &POLY_F64, -1022.0)
 }
 
 /// Accurate tier, `f64` lanes: `pow` lane by lane, results below
@@ -681,7 +861,37 @@ pub(crate) fn accurate_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64) -> L {
 
 #[cfg(all(test, feature = "std"))]
 mod tests {
-    use super::FAST_F32;
+    use super::{ACCURATE_F64, FAST_F32};
+
+    /// The accurate tier's tables against their definitions: the fast
+    /// tier's `T_j` (so `m·T_j` is exact in `f64`: at most 48 bits), `L_j`
+    /// and `2^(j/16)` within an `f64` ULP of `std`'s (itself within one of
+    /// exact), and `P`, `Q` within their fitted errors of the functions
+    /// they approximate, at the ends and the middle of their ranges.
+    #[test]
+    fn accurate_tables_match_their_definitions() {
+        let t = &ACCURATE_F64;
+        let ulp = |v: f64| f64::EPSILON * v.abs().max(f64::MIN_POSITIVE);
+        for j in 0..16 {
+            assert_eq!(t.recip[j], f64::from(FAST_F32.recip[j]), "T_{j}");
+            let log = -t.recip[j].log2();
+            assert!((t.log2_recip[j] - log).abs() <= ulp(log), "L_{j}");
+            let power = (j as f64 / 16.0).exp2();
+            assert!(
+                (t.exp2_sixteenths[j] - power).abs() <= ulp(power),
+                "2^({j}/16)"
+            );
+        }
+        let poly = |c: &[f64], x: f64| c.iter().rev().fold(0.0, |sum, &c| sum * x + c);
+        for r in [-1.0 / 32.0, -1e-3, 1e-3, 1.0 / 32.0, 1.0 / 16.0f64] {
+            let exact = r.ln_1p() / core::f64::consts::LN_2 / r;
+            assert!((poly(&t.log2, r) / exact - 1.0).abs() < 5e-11, "P({r})");
+        }
+        for f in [-1.0 / 32.0, -1e-3, 1e-3, 1.0 / 32.0f64] {
+            let exact = (f * core::f64::consts::LN_2).exp_m1() / f;
+            assert!((poly(&t.exp2, f) / exact - 1.0).abs() < 1.1e-7, "Q({f})");
+        }
+    }
 
     /// The fast tier's tables against their definitions in `f64`: each
     /// logarithm within 2e-11 of the exact one of its rounded table value

@@ -78,19 +78,46 @@ def fast_tables():
     fit("(2^f-1)/f", exp2_ratio, mp.mpf(-1) / 32, mp.mpf(1) / 32, 1, as_f32=True)
 
 
-def fit(name, f, a, b, degree, as_f32=False):
+def accurate_tables():
+    """The accurate f32 tier in f64 on the fast tier's sub-intervals and its
+    T_j (f32s: m*T_j has at most 48 bits, so r = m*T_j - 1 is exact in f64
+    with or without a fused multiply-add); L_j = -log2 T_j and 2^(j/16)
+    rounded to f64. Prints the tables, then P and Q."""
+    recip = [1.0]
+    lo, hi = mp.mpf(0), mp.mpf(1) / 16
+    for j in range(1, 15):
+        c = 1 + (mp.mpf(j) + 0.5) / 16
+        t = gal(f32(1 / c), lambda v: -mp.log(v, 2))[0]
+        recip.append(t)
+        for m in (1 + mp.mpf(j) / 16, 1 + mp.mpf(j + 1) / 16):
+            lo, hi = min(lo, m * t - 1), max(hi, m * t - 1)
+    recip.append(0.5)
+    lo = min(lo, (2 - mp.mpf(1) / 16) / 2 - 1)
+    print(f"// r in [{mp.nstr(lo, 8)}, {mp.nstr(hi, 8)}]")
+    print(f"recip: {[repr(v) for v in recip]}")
+    print(f"log2_recip: {[repr(float(-mp.log(mp.mpf(v), 2))) for v in recip]}")
+    print(f"exp2_sixteenths: {[repr(float(mp.mpf(2) ** (mp.mpf(j) / 16))) for j in range(16)]}")
+    fit("log2(1+r)/r", log2_ratio, lo, hi, 5, as_f64=True)
+    fit("(2^f-1)/f", exp2_ratio, mp.mpf(-1) / 32, mp.mpf(1) / 32, 2, as_f64=True)
+
+
+def fit(name, f, a, b, degree, as_f32=False, as_f64=False):
     coeffs, err = mp.chebyfit(f, [a, b], degree + 1, error=True)
     if as_f32:
         coeffs = [mp.mpf(f32(c)) for c in coeffs]
+    if as_f64:
+        coeffs = [mp.mpf(float(c)) for c in coeffs]
     # relative error over a dense grid
     worst = max(abs(mp.polyval(coeffs, x) / f(x) - 1) for x in mp.linspace(a, b, 4001))
     print(f"// {name}: degree {degree} on [{mp.nstr(a, 6)}, {mp.nstr(b, 6)}], max rel error {mp.nstr(worst, 3)}")
     for c in reversed(coeffs):  # lowest degree first
-        print(f"    {mp.nstr(c, 20)},")
+        print(f"    {repr(float(c)) if as_f64 else mp.nstr(c, 20)},")
 
 
 print("// fast tier (f32): FAST_F32's tables and polynomials")
 fast_tables()
-print("// accurate tier (f64)")
+print("// fast tier (f64 lanes): the polynomial algorithm")
 fit("log2(1+t)/t", log2_ratio, LO, HI, 12)
 fit("(2^f-1)/f", exp2_ratio, mp.mpf(-0.5), mp.mpf(0.5), 6)
+print("// accurate tier (f32 lanes, computed in f64): ACCURATE_F64's tables and polynomials")
+accurate_tables()

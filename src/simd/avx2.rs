@@ -411,6 +411,18 @@ impl Lane for F64x4 {
         })
     }
     #[inline(always)]
+    fn lookup16<const SHIFT: u32>(self, table: &[f64; 16]) -> Self {
+        let index = avx2!(_mm256_and_si256(
+            _mm256_srl_epi64(_mm256_castpd_si256(self.0), _mm_cvtsi32_si128(SHIFT as i32)),
+            _mm256_set1_epi64x(15),
+        ));
+        // SAFETY: AVX2 by the module's invariant; the gather reads
+        // `table[i]` with every `i ∈ 0..16` (masked just above), inside the
+        // borrowed array. (Four entries of a 16-entry table would take four
+        // permutes and three blends; one gather is fewer instructions.)
+        unsafe { Self(_mm256_i64gather_pd::<8>(table.as_ptr(), index)) }
+    }
+    #[inline(always)]
     fn map_wide<F: WideFn<F64x4>>(self, f: &F) -> Self {
         f.call(self)
     }
@@ -486,12 +498,13 @@ fn inner_f64x4<K: InnerLoop>(inner: K) {
 
 #[cfg(all(test, feature = "std"))]
 mod tests {
-    use super::{available, F32x8};
+    use super::{available, F32x8, F64x4};
     use crate::lane::Lane;
 
-    /// `lookup16` here (two permutes and a blend) against the default on
-    /// the scalar lanes, for indices from both shifts of a spread of bit
-    /// patterns (NaN, ±∞ and subnormals among them).
+    /// `lookup16` here (`f32`: two permutes and a blend; `f64`: a gather)
+    /// against the default on the scalar lanes, for indices from both
+    /// shifts of a spread of bit patterns (NaN, ±∞ and subnormals among
+    /// them).
     #[test]
     fn lookup16_matches_the_portable_lanes() {
         if !available() {
@@ -516,6 +529,20 @@ mod tests {
             for i in 0..8 {
                 assert_eq!(lo[i], x[i].lookup16::<0>(&table), "{:#010x}", chunk[i]);
                 assert_eq!(hi[i], x[i].lookup16::<19>(&table), "{:#010x}", chunk[i]);
+            }
+        }
+        let table: [f64; 16] = core::array::from_fn(|i| 1.0 + i as f64 * 0.0625);
+        let mut bits: std::vec::Vec<u64> = (0..=u64::MAX).step_by(0x0000_f0f1_0f0f_0f0f).collect();
+        bits.extend([0, 1 << 63, 0x7ff0 << 48, 0xfff0 << 48, 0x7ff8 << 48, 1, 15]);
+        bits.resize(bits.len().next_multiple_of(4), 7);
+        for chunk in bits.chunks_exact(4) {
+            let x: std::vec::Vec<f64> = chunk.iter().map(|&b| f64::from_bits(b)).collect();
+            let (mut lo, mut hi) = ([0.0f64; 4], [0.0f64; 4]);
+            F64x4::load(&x).lookup16::<0>(&table).store(&mut lo);
+            F64x4::load(&x).lookup16::<48>(&table).store(&mut hi);
+            for i in 0..4 {
+                assert_eq!(lo[i], x[i].lookup16::<0>(&table), "{:#018x}", chunk[i]);
+                assert_eq!(hi[i], x[i].lookup16::<48>(&table), "{:#018x}", chunk[i]);
             }
         }
     }
