@@ -217,7 +217,10 @@ pub(crate) fn lobe_plus<L: Lane>(
 ) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
     let total = L::mul_add(ks_is, lobe_power(lobe_cos.max0(), alpha, pow), addend);
-    L::select(n_dot_l.le(zero), addend, total)
+    // `addend` where `N·L ≤ 0` or NaN (a NaN `N·L` is in `addend` too, through
+    // its `max(N·L, 0)`): the select is then the multiply-add's own merge
+    // masking on AVX-512 (`vfmadd231ps {k}`), one operation fewer.
+    L::select(zero.lt(n_dot_l), total, addend)
 }
 
 /// A BRDF `diffuse + specular·max(cos, 0)^n` (no cosine factor), zero unless
