@@ -204,7 +204,9 @@ pub(crate) fn lobe<L: Lane>(
 
 /// `addend + ks_is·max(cos, 0)^α`, the product and sum fusable; `addend`
 /// alone where `N·L ≤ 0` (selected after the sum, so that an infinite
-/// `ks_is` never meets a gated 0). The total of one light in one
+/// `ks_is` never meets a gated 0). Precondition: `addend` is NaN where
+/// `N·L` is (as [`diffuse_plus`]'s, through `max(N·L, 0)`), which keeps a
+/// NaN `N·L` visible. The total of one light in one
 /// multiply-add instead of a product, a select and a sum.
 #[inline(always)]
 pub(crate) fn lobe_plus<L: Lane>(

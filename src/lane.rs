@@ -233,7 +233,8 @@ pub trait Lane:
     /// from bit `SHIFT` up (`SHIFT` < the scalar's width − 3); defined for
     /// every value, NaN and ∞ included.
     ///
-    /// One permute on AVX-512, two and a blend on AVX2; lane by lane
+    /// One permute on AVX-512 (`f64`: a two-register `vpermt2pd`); on AVX2
+    /// two permutes and a blend (`f64`: one gather); lane by lane
     /// through [`map_lanes`](Self::map_lanes) elsewhere.
     #[must_use]
     #[inline(always)]

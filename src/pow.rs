@@ -38,7 +38,7 @@
 //! | tier | `f32` lanes | `f64` lanes |
 //! |---|---|---|
 //! | [accurate](PowTier::Accurate) | the tables in `f64` (`P` degree 5, rel. 4.4e-11; `Q` degree 2, rel. 2.3e-9 of `2^f`), one rounding to `f32`: **≤ 1 ULP** | the platform's/`libm`'s `pow` per lane: ≤ 1 ULP |
-//! | [fast](PowTier::Fast) | the tables (`P` rel. 1.3e-7, `Q` rel. 3.9e-5 of `(2^f−1)/f`, 8.5e-7 of `2^f`; exhaustive max. rel. 2.4e-6 at α = 37.5, 3.9e-6 at α = 1000): **rel. ≤ 1e-5** where `x^α ≥ 2^−20`, abs. ≤ 1e-11 below; integral `α ≤ 128` by repeated squaring (rel. ≤ `(α−1)·2^−24`) | steps 1–4 in `f64` with the accurate polynomials: rel. ≤ 2e-8 |
+//! | [fast](PowTier::Fast) | the tables (`P` rel. 1.3e-7, `Q` rel. 3.9e-5 of `(2^f−1)/f`, 8.5e-7 of `2^f`; exhaustive max. rel. 2.4e-6 at α = 37.5, 3.9e-6 at α = 1000): **rel. ≤ 1e-5** where `x^α ≥ 2^−20`, abs. ≤ 1e-11 below; integral `α ≤ 128` by repeated squaring (rel. ≤ `(α−1)·2^−24`) | steps 1–4 in `f64` (`P` degree 12, `Q` degree 6, by Estrin's scheme): rel. ≤ 2e-8 |
 //!
 //! The fast tier's budget: a relative error `δ` of `log2 x` is an error
 //! `δ·|y|` of `y`, and `|y| ≤ 20` where the result is `≥ 2^−20`, so the
@@ -90,9 +90,12 @@
 //! The three choices:
 //!
 //! - the batch driver runs the kernels on [`Pair`](crate::Pair) lanes, four
-//!   registers whose instructions interleave op by op (eight `f64`
-//!   registers in the accurate tier): 1.2x–1.3x on the AVX-512 machine this
-//!   was tuned on; for the accurate tier four registers against two: 0.82–0.90
+//!   registers of samples per step, whose instructions interleave op by op
+//!   (in the accurate tier, the two `f64` halves of each register do inside
+//!   one `map_wide`; the four registers' calls are straight-line code after
+//!   inlining, which the compiler and the out-of-order core overlap: eight
+//!   `f64` registers in flight): 1.2x–1.3x on the AVX-512 machine this was
+//!   tuned on; for the accurate tier four registers against two: 0.82–0.90
 //!   against 0.96 ns/sample (sixth session, minimum of repeated calls), two
 //!   against one 0.96 against 1.11–1.23;
 //! - the fast `f64` tier's long polynomials are evaluated by Estrin's
@@ -737,8 +740,9 @@ pub(crate) fn accurate_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
 }
 
 /// The largest `α` the accurate `f32` tier's tables take: `|y| ≤ 149·α <
-/// 2^41` keeps `16y + 1.5·2^52` (the sixteenths' magic sum) inside the
-/// binade where its last four bits are `y`'s sixteenths.
+/// 2^40` keeps `y + 1.5·2^48` (the sixteenths' magic sum,
+/// [`SIXTEENTHS_MAGIC_F64`]) inside `[2^48, 2^49)`, where its last four bits
+/// are `y`'s sixteenths (that holds up to `|y| < 2^47`).
 const ACCURATE_TABLE_MAX_EXPONENT: f32 = 4_294_967_296.0;
 
 /// The accurate `f32` tier's work on the widened lanes.
@@ -764,7 +768,9 @@ impl<W: Lane<Scalar = f64>> WideFn<W> for AccurateLaneByLane {
     fn call(&self, wide: W) -> W {
         let alpha = self.alpha;
         wide.map_lanes(|x| {
-            let r = Real::powf(x.max(0.0), alpha);
+            // Not `f64::max`, which would turn a NaN into 0.
+            let base = if 0.0 > x { 0.0 } else { x };
+            let r = Real::powf(base, alpha);
             if r < f64::from(f32::MIN_POSITIVE) {
                 0.0
             } else {
@@ -773,6 +779,13 @@ impl<W: Lane<Scalar = f64>> WideFn<W> for AccurateLaneByLane {
         })
     }
 }
+
+/// The accurate `f32` tier's flush threshold on its `f64` result:
+/// `2^−126·(1 − 2^−25)`. An exact result at or just above `2^−126` is
+/// computed within 1.1e-8 relative, so never below this; the `f64` values
+/// in `[threshold, 2^−126)` round to `2^−126` (they are within a quarter of
+/// the subnormal spacing of it), so the conversion never makes a subnormal.
+const ACCURATE_FLUSH_BELOW: f64 = f32::MIN_POSITIVE as f64 * (1.0 - 1.0 / 33_554_432.0);
 
 /// `1.5·2^48`: adding it rounds an `f64` to a multiple of 1/16 and leaves
 /// that multiple's sixteenths in the sum's low four bits (for sums in
@@ -799,9 +812,11 @@ const SIXTEENTHS_MAGIC_F64: f64 = 422_212_465_065_984.0;
 /// the correctly rounded one.
 ///
 /// Results below `2^−126` become `+0`, decided on the `f64` result itself
-/// (exact boundary; the `f32` conversion never makes a subnormal); lanes
-/// with `n < −1000` are zeroed before that, so the `f64` scaling never
-/// makes a subnormal either, and `x = 0` (`n = −∞`, `f` NaN) gives `+0`.
+/// against [`ACCURATE_FLUSH_BELOW`] (just below `2^−126`, so that no normal
+/// result is lost to the `f64` error; the `f32` conversion never makes a
+/// subnormal); the scaling's `n` is clamped at −1000 and the lanes below
+/// zeroed, so the `f64` scaling never makes a subnormal either, and `x = 0`
+/// (`n = −∞`, `f` NaN) gives `+0`.
 /// NaN propagates; `x = +∞` gives `+∞` (as in [`pow_table`]).
 #[inline(always)]
 fn pow_table_wide<W: Lane<Scalar = f64>>(x: W, alpha: f64, tables: &AccurateTables) -> W {
@@ -819,18 +834,18 @@ fn pow_table_wide<W: Lane<Scalar = f64>>(x: W, alpha: f64, tables: &AccurateTabl
     let f = W::mul_sub(log2_x, alpha, n);
     let sixteenths = sum.lookup16::<0>(&tables.exp2_sixteenths);
     let q = horner(f, &tables.exp2);
-    let result = W::mul_add(sixteenths * f, q, sixteenths).scale_pow2_floor(n);
-    // True arms kept (a NaN `n` keeps its NaN result): on AVX-512 the
-    // first select folds into `scalef`'s zero-masking.
-    let result = W::select(n.not_lt(W::splat(-1000.0)), result, zero);
-    W::select(
-        result.not_lt(W::splat(f64::from(f32::MIN_POSITIVE))),
-        result,
-        zero,
-    )
+    // `n` clamped, so that the scaling never makes an `f64` subnormal (the
+    // default `scale_pow2_floor` multiplies); the lanes below the clamp
+    // are zeroed by the first select. True arms kept (a NaN `n` keeps its
+    // NaN result): on AVX-512 that select folds into `scalef`'s zero-masking.
+    let low = W::splat(-1000.0);
+    let result = W::mul_add(sixteenths * f, q, sixteenths).scale_pow2_floor(n.at_least(low));
+    let result = W::select(n.not_lt(low), result, zero);
+    W::select(result.not_lt(W::splat(ACCURATE_FLUSH_BELOW)), result, zero)
 }
 
-/// Fast tier, `f64` lanes: the accurate polynomials in `f64`.
+/// Fast tier, `f64` lanes: the polynomial algorithm of the module docs
+/// ([`POLY_F64`]).
 #[inline(always)]
 pub(crate) fn fast_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64) -> L {
     if alpha.is_nan() {
@@ -889,7 +904,7 @@ mod tests {
         }
         for f in [-1.0 / 32.0, -1e-3, 1e-3, 1.0 / 32.0f64] {
             let exact = (f * core::f64::consts::LN_2).exp_m1() / f;
-            assert!((poly(&t.exp2, f) / exact - 1.0).abs() < 1.1e-7, "Q({f})");
+            assert!((poly(&t.exp2, f) / exact - 1.0).abs() < 1.08e-7, "Q({f})");
         }
     }
 

@@ -284,6 +284,25 @@ fn nan_and_infinity_on_the_lanes() {
     }
 }
 
+/// Exponents past the accurate tier's tables (`α > 2^32`, lane by lane in
+/// `f64`) and near them: the special cases hold there too (a NaN base
+/// stays NaN, `1^α = 1`, `0^α = 0`) and every result below 1 is 0 or
+/// within the tier's bound.
+#[test]
+fn huge_exponents() {
+    let xs = [f32::NAN, 0.0, 1.0, 0.5, 1.0 - f32::EPSILON / 2.0, 1e-30];
+    for route in routes() {
+        for alpha in [4.0e9, 4_294_967_296.0, 4.3e9, 1e12, 1e30, f32::MAX] {
+            let got = eval(route, &xs, alpha);
+            assert!(got[0].is_nan(), "{route}: NaN^{alpha} = {}", got[0]);
+            assert_eq!(got[1], 0.0, "{route}: 0^{alpha}");
+            assert_eq!(got[2], 1.0, "{route}: 1^{alpha}");
+            let errors = check_all(route, &xs[3..], alpha);
+            assert!(errors.is_empty(), "{route}, α = {alpha}: {errors:?}");
+        }
+    }
+}
+
 /// Through a batch a NaN base gives NaN for every α, 0 included (a NaN
 /// cosine must show: the models' special-value rule). A `+∞` base cannot be
 /// reached with the probe (`R·V = 2∞ − ∞`); with `N = (0.6, 0, 0.8)`,

@@ -219,9 +219,10 @@ pub fn pow_oracle_f32(exact: f64) -> f32 {
 /// from the correctly rounded oracle (must be ≤ 1), or `Err` with a reason.
 ///
 /// At the flush boundary the implementation decides on its own `f64`
-/// result (rel. error ≤ 1.1e-8), so an exact value within one `f32` ULP
-/// below `2^-126` may come out as `2^-126`: that is the neighbour of the
-/// correctly rounded value at that scale and counts as 1 ULP.
+/// result (rel. error ≤ 1.1e-8) against `2^-126·(1 − 2^-25)`, so an exact
+/// value within one `f32` ULP below `2^-126` may come out as `2^-126`:
+/// that is the neighbour of the correctly rounded value at that scale and
+/// counts as 1 ULP.
 pub fn check_accurate(x: f32, alpha: f32, exact: f64, got: f32) -> Result<u32, String> {
     let want = pow_oracle_f32(exact);
     if exact.is_nan() {
