@@ -409,10 +409,13 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
     type Output = ();
     #[inline(always)]
     fn run<L: Lane<Scalar = T>>(self) {
-        // Four registers per step in both tiers: their `pow` chains
-        // interleave (see "What costs the time" in the `pow` module).
+        // Several registers per step, so that their `pow` chains interleave
+        // (see "What costs the time" in the `pow` module): four in the fast
+        // tier, two in the accurate one (four measured faster there, but
+        // the code it generates for every model, backend and loop shape
+        // added minutes to each build of the test suite).
         match self.tier {
-            PowTier::Accurate => shade::<Pair<Pair<L>>, M, _>(self, AccuratePow),
+            PowTier::Accurate => shade::<Pair<L>, M, _>(self, AccuratePow),
             PowTier::Fast => {
                 let pow = FastPow::new(self.model.lobe_exponent());
                 shade::<Pair<Pair<L>>, M, _>(self, pow)
