@@ -440,10 +440,22 @@ const POLY_F64: Poly<f64, 13, 7> = Poly {
     ],
 };
 
+/// The `f32` table widened to `f64` (exact), at compile time.
+const fn widen16(table: &[f32; 16]) -> [f64; 16] {
+    let mut out = [0.0; 16];
+    let mut j = 0;
+    while j < 16 {
+        out[j] = table[j] as f64;
+        j += 1;
+    }
+    out
+}
+
 /// The accurate `f32` tier's tables and polynomials, in `f64`
 /// (`tools/fit_pow.py`), on the fast tier's 16 sub-intervals.
 struct AccurateTables {
-    /// `T_j`: the fast tier's (`f32` values, so `m·T_j` is exact in `f64`).
+    /// `T_j`: the fast tier's, widened (`f32` values, so `m·T_j` is exact
+    /// in `f64`).
     recip: [f64; 16],
     /// `L_j = −log2 T_j`, rounded to `f64`.
     log2_recip: [f64; 16],
@@ -461,24 +473,7 @@ struct AccurateTables {
     clippy::unreadable_literal
 )]
 const ACCURATE_F64: AccurateTables = AccurateTables {
-    recip: [
-        1.0,
-        0.9141800999641418,
-        0.864696204662323,
-        0.8205010294914246,
-        0.7804515361785889,
-        0.7441802620887756,
-        0.7112435698509216,
-        0.6807578206062317,
-        0.6530516147613525,
-        0.6274859309196472,
-        0.6039491891860962,
-        0.5819737911224365,
-        0.5612552165985107,
-        0.5425108671188354,
-        0.5245746970176697,
-        0.5,
-    ],
+    recip: widen16(&FAST_F32.recip),
     log2_recip: [
         0.0,
         0.12944968044718935,

@@ -94,7 +94,7 @@ def accurate_tables():
     recip.append(0.5)
     lo = min(lo, (2 - mp.mpf(1) / 16) / 2 - 1)
     print(f"// r in [{mp.nstr(lo, 8)}, {mp.nstr(hi, 8)}]")
-    print(f"recip: {[repr(v) for v in recip]}")
+    print("recip: the fast tier's, widened (recip above)")
     print(f"log2_recip: {[repr(float(-mp.log(mp.mpf(v), 2))) for v in recip]}")
     print(f"exp2_sixteenths: {[repr(float(mp.mpf(2) ** (mp.mpf(j) / 16))) for j in range(16)]}")
     fit("log2(1+r)/r", log2_ratio, lo, hi, 5, as_f64=True)
