@@ -359,13 +359,48 @@ pub enum CosineFactor {
     Included,
 }
 
-pub(crate) enum ShadeOutput<'a, T> {
-    Total(&'a mut [T]),
-    Terms {
-        diffuse: &'a mut [T],
-        specular: &'a mut [T],
-    },
+// The jobs are public types of a private module: unnameable outside the
+// crate, yet allowed in the signatures of the public traits' hidden hooks
+// (`ShadingModel::run_shade_job`, `Brdf::run_brdf_job`) and of
+// `crate::compiled::Compiled`.
+mod jobs {
+    use super::{BatchLights, CosineFactor, Directions};
+    use crate::pow::PowTier;
+    use crate::real::Real;
+
+    /// An output of a shading batch: the total, or the two terms.
+    pub enum ShadeOutput<'a, T> {
+        Total(&'a mut [T]),
+        Terms {
+            diffuse: &'a mut [T],
+            specular: &'a mut [T],
+        },
+    }
+
+    /// A shading batch: what `intensity_batch`/`terms_batch` run.
+    pub struct ShadeJob<'a, M, T: Real> {
+        pub model: &'a M,
+        pub ambient: T,
+        pub normals: &'a Directions<'a, T>,
+        pub view: &'a Directions<'a, T>,
+        pub lights: &'a BatchLights<'a, T>,
+        pub out: ShadeOutput<'a, T>,
+        pub tier: PowTier,
+    }
+
+    /// A BRDF batch: what `eval_batch` runs.
+    pub struct BrdfJob<'a, B, T: Real> {
+        pub brdf: &'a B,
+        pub normals: &'a Directions<'a, T>,
+        pub lights: &'a Directions<'a, T>,
+        pub view: &'a Directions<'a, T>,
+        pub cosine: CosineFactor,
+        pub out: &'a mut [T],
+        pub tier: PowTier,
+    }
 }
+
+pub(crate) use jobs::{BrdfJob, ShadeJob, ShadeOutput};
 
 impl<T> ShadeOutput<'_, T> {
     fn len(&self) -> usize {
@@ -374,16 +409,6 @@ impl<T> ShadeOutput<'_, T> {
             ShadeOutput::Terms { diffuse, .. } => diffuse.len(),
         }
     }
-}
-
-pub(crate) struct ShadeJob<'a, M, T: Real> {
-    pub model: &'a M,
-    pub ambient: T,
-    pub normals: &'a Directions<'a, T>,
-    pub view: &'a Directions<'a, T>,
-    pub lights: &'a BatchLights<'a, T>,
-    pub out: ShadeOutput<'a, T>,
-    pub tier: PowTier,
 }
 
 impl<M: ShadingModel<T>, T: Real> ShadeJob<'_, M, T> {
@@ -410,11 +435,13 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
     #[inline(always)]
     fn run<L: Lane<Scalar = T>>(self) {
         // Several registers per step, so that their `pow` chains interleave
-        // (see "What costs the time" in the `pow` module): four in the fast
-        // tier, two in the accurate one (four measured faster there, but
-        // the code it generates for every model, backend and loop shape
-        // added minutes to each build of the test suite).
+        // (see "What costs the time" in the `pow` module): four, except in
+        // the accurate `f64` tier, whose per-lane `pow` calls gain nothing
+        // from a longer unrolled step.
         match self.tier {
+            PowTier::Accurate if T::ACCURATE_FOUR_REGISTERS => {
+                shade::<Pair<Pair<L>>, M, _>(self, AccuratePow)
+            }
             PowTier::Accurate => shade::<Pair<L>, M, _>(self, AccuratePow),
             PowTier::Fast => {
                 let pow = FastPow::new(self.model.lobe_exponent());
@@ -426,23 +453,13 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
 
 /// Validates and runs a shading job on the chosen backend.
 pub(crate) fn run_shade<M: ShadingModel<T>, T: Real>(
-    mut job: ShadeJob<'_, M, T>,
+    job: &mut ShadeJob<'_, M, T>,
     options: BatchOptions,
 ) -> Result<(), Error> {
     let backend = options.resolve_backend()?;
     job.validate()?;
-    T::run_on(backend, &mut job);
+    T::run_on(backend, job);
     Ok(())
-}
-
-pub(crate) struct BrdfJob<'a, B, T: Real> {
-    pub brdf: &'a B,
-    pub normals: &'a Directions<'a, T>,
-    pub lights: &'a Directions<'a, T>,
-    pub view: &'a Directions<'a, T>,
-    pub cosine: CosineFactor,
-    pub out: &'a mut [T],
-    pub tier: PowTier,
 }
 
 impl<B: Brdf<T>, T: Real> Job<T> for BrdfJob<'_, B, T> {

@@ -36,5 +36,6 @@ glossy_model!(
     /// ```
     BlinnPhong,
     kernel::n_dot_h_squared,
-    kernel::blinn_phong_exponent
+    kernel::blinn_phong_exponent,
+    shade_blinn_phong
 );

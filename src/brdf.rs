@@ -154,7 +154,7 @@ pub trait Brdf<T: Real>: Copy {
         out: &mut [T],
         options: BatchOptions,
     ) -> Result<(), Error> {
-        run_brdf(
+        Self::run_brdf_job(
             BrdfJob {
                 brdf: self,
                 normals,
@@ -166,6 +166,15 @@ pub trait Brdf<T: Real>: Copy {
             },
             options,
         )
+    }
+
+    /// Validates and runs a BRDF batch: the hook through which the built-in BRDFs reach
+    /// their drivers compiled in this crate (see `src/compiled.rs`); other
+    /// BRDFs run the generic driver.
+    #[doc(hidden)]
+    #[inline]
+    fn run_brdf_job(job: BrdfJob<'_, Self, T>, options: BatchOptions) -> Result<(), Error> {
+        run_brdf(job, options)
     }
 
     /// An upper bound on the directional albedo over all `V`: what the
@@ -266,6 +275,11 @@ impl<T: Real> LambertBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for LambertBrdf<T> {
+    #[inline]
+    fn run_brdf_job(job: BrdfJob<'_, Self, T>, options: BatchOptions) -> Result<(), Error> {
+        T::brdf_lambert(job, options)
+    }
+
     #[inline]
     fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
         self.eval_lanes(Cosines::from_dots(n_dot_l, n_dot_v, l_dot_v), LibmPow)
@@ -374,6 +388,11 @@ impl<T: Real> ModifiedPhongBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for ModifiedPhongBrdf<T> {
+    #[inline]
+    fn run_brdf_job(job: BrdfJob<'_, Self, T>, options: BatchOptions) -> Result<(), Error> {
+        T::brdf_modified_phong(job, options)
+    }
+
     #[inline]
     fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
         self.eval_lanes(Cosines::from_dots(n_dot_l, n_dot_v, l_dot_v), LibmPow)
@@ -549,6 +568,11 @@ impl<T: Real> BlinnPhongBrdf<T> {
 }
 
 impl<T: Real> Brdf<T> for BlinnPhongBrdf<T> {
+    #[inline]
+    fn run_brdf_job(job: BrdfJob<'_, Self, T>, options: BatchOptions) -> Result<(), Error> {
+        T::brdf_blinn_phong(job, options)
+    }
+
     #[inline]
     fn eval_cosines(&self, n_dot_l: T, n_dot_v: T, l_dot_v: T) -> T {
         self.eval_lanes(Cosines::from_dots(n_dot_l, n_dot_v, l_dot_v), LibmPow)

@@ -7,10 +7,11 @@
 
 /// Defines a glossy model type: its parameters, validation, getters and
 /// its [`ShadingModel`] implementation with the given lobe base (a
-/// function of the [`Cosines`](crate::Cosines)) and the exponent it is
-/// raised to (a function of the shininess `α`).
+/// function of the [`Cosines`](crate::Cosines)), the exponent it is
+/// raised to (a function of the shininess `α`) and its batch driver (a
+/// method of `crate::compiled::Compiled`).
 macro_rules! glossy_model {
-    ($(#[$doc:meta])* $name:ident, $lobe_cos:path, $lobe_exponent:path) => {
+    ($(#[$doc:meta])* $name:ident, $lobe_cos:path, $lobe_exponent:path, $compiled:ident) => {
         $(#[$doc])*
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct $name<T: $crate::Real = f32> {
@@ -77,6 +78,14 @@ macro_rules! glossy_model {
         }
 
         impl<T: $crate::Real> $crate::ShadingModel<T> for $name<T> {
+            #[inline]
+            fn run_shade_job(
+                job: &mut $crate::batch::ShadeJob<'_, Self, T>,
+                options: $crate::batch::BatchOptions,
+            ) -> Result<(), $crate::Error> {
+                T::$compiled(job, options)
+            }
+
             #[inline]
             fn ambient_coefficient(&self) -> T {
                 self.k_a

@@ -73,6 +73,14 @@ impl<T: Real> ShadingModel<T> for Lambert<T> {
     const DIFFUSE_ONLY: bool = true;
 
     #[inline]
+    fn run_shade_job(
+        job: &mut crate::batch::ShadeJob<'_, Self, T>,
+        options: crate::batch::BatchOptions,
+    ) -> Result<(), Error> {
+        T::shade_lambert(job, options)
+    }
+
+    #[inline]
     fn ambient_coefficient(&self) -> T {
         self.k_a
     }

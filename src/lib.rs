@@ -100,6 +100,7 @@ mod blinn_phong;
 pub mod brdf;
 #[cfg(feature = "bytemuck")]
 mod bytemuck_impls;
+mod compiled;
 mod error;
 mod frame;
 mod glossy;

@@ -292,6 +292,18 @@ pub trait ShadingModel<T: Real>: Copy {
         rgb
     }
 
+    /// Validates and runs a shading batch: the hook through which the
+    /// built-in models reach their drivers compiled in this crate (see
+    /// `src/compiled.rs`); other models run the generic driver.
+    #[doc(hidden)]
+    #[inline]
+    fn run_shade_job(
+        job: &mut ShadeJob<'_, Self, T>,
+        options: BatchOptions,
+    ) -> Result<(), crate::Error> {
+        run_shade(job, options)
+    }
+
     /// The total intensity of every sample of a batch into `out`, on the
     /// best SIMD backend (see [`crate::batch`]).
     ///
@@ -323,8 +335,8 @@ pub trait ShadingModel<T: Real>: Copy {
         out: &mut [T],
         options: BatchOptions,
     ) -> Result<(), crate::Error> {
-        run_shade(
-            ShadeJob {
+        Self::run_shade_job(
+            &mut ShadeJob {
                 model: self,
                 ambient,
                 normals,
@@ -356,8 +368,8 @@ pub trait ShadingModel<T: Real>: Copy {
         specular: &mut [T],
         options: BatchOptions,
     ) -> Result<(), crate::Error> {
-        run_shade(
-            ShadeJob {
+        Self::run_shade_job(
+            &mut ShadeJob {
                 model: self,
                 ambient: T::ZERO,
                 normals,

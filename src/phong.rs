@@ -32,5 +32,6 @@ glossy_model!(
     /// ```
     Phong,
     kernel::r_dot_v,
-    kernel::phong_exponent
+    kernel::phong_exponent,
+    shade_phong
 );

@@ -91,14 +91,11 @@
 //!
 //! - the batch driver runs the kernels on [`Pair`](crate::Pair) lanes,
 //!   several registers of samples per step whose instructions interleave
-//!   op by op: four in the fast tier, two in the accurate one (four `f64`
-//!   registers, the halves of each inside one `map_wide`): 1.2x–1.3x on the
+//!   op by op: four (the accurate `f32` tier widens each to two `f64`
+//!   registers inside one `map_wide`, eight in all): 1.2x–1.3x on the
 //!   AVX-512 machine this was tuned on. For the accurate tier (sixth
-//!   session, minimum of repeated calls, ns/sample) two registers 0.96–0.98
-//!   against one 1.11–1.23; four were faster still (0.82–0.90), but that
-//!   code, generated for every model, backend and loop shape, made each
-//!   build of the test suite minutes longer, which CI's time limit could
-//!   not afford;
+//!   session, minimum of repeated calls, ns/sample) four registers
+//!   0.82–0.90, two 0.96–0.98, one 1.11–1.23;
 //! - the fast `f64` tier's long polynomials are evaluated by Estrin's
 //!   scheme, not Horner's: `P`'s chain is 4 multiply-adds instead of 8
 //!   (`Q`'s 3 instead of 4), for three more multiplications (about 10%

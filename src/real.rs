@@ -23,6 +23,7 @@ pub trait Real:
     sealed::Sealed
     + Lane<Scalar = Self, Mask = bool>
     + crate::simd::Dispatch
+    + crate::compiled::Compiled
     + Copy
     + Debug
     + Display

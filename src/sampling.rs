@@ -97,10 +97,11 @@ use crate::kernel::{r_dot_v, Cosines};
 use crate::lane::Lane;
 use crate::pow::{AccuratePow, FastPow, LibmPow, PowFn, PowTier};
 use crate::real::Real;
-use crate::simd::Job;
+use crate::simd::{Backend, Job};
 use crate::soa::SoaVec3;
 use crate::vector::{debug_assert_unit, Vector3};
 
+pub(crate) use self::detail::SampleJob;
 use self::detail::{Mixture, Sealed, Shape};
 
 // ===========================================================================
@@ -302,8 +303,12 @@ pub fn exponent_to_roughness<T: Real>(exponent: T) -> Result<T, Error> {
 // ===========================================================================
 
 mod detail {
+    use super::SampleOutput;
+    use crate::batch::Directions;
     use crate::brdf::Brdf;
+    use crate::pow::PowTier;
     use crate::real::Real;
+    use crate::simd::Backend;
 
     /// The specular lobe's shape.
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -344,6 +349,23 @@ mod detail {
     pub trait Sealed<T: Real>: Brdf<T> {
         /// The BRDF's sampling mixture.
         fn mixture(&self) -> Mixture<T>;
+
+        /// Runs a sampling batch on the BRDF's driver compiled in this
+        /// crate (see `src/compiled.rs`).
+        fn run_sample_job(job: SampleJob<'_, Self, T>, backend: Backend);
+    }
+
+    /// A sampling batch: what `sample_batch` runs (a public type of this
+    /// private module, so that `crate::compiled::Compiled` may name it).
+    pub struct SampleJob<'a, B, T: Real> {
+        pub brdf: &'a B,
+        pub mixture: Mixture<T>,
+        pub normals: Directions<'a, T>,
+        pub view: Directions<'a, T>,
+        pub u1: &'a [T],
+        pub u2: &'a [T],
+        pub out: SampleOutput<'a, T>,
+        pub tier: PowTier,
     }
 }
 
@@ -1315,7 +1337,7 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
     /// [`SampleOutput`]), on the best SIMD backend (see [`crate::batch`]).
     ///
     /// The kernel is the scalar path's, written once over lanes: on
-    /// [`Backend::Scalar`](crate::simd::Backend::Scalar) and SSE2 the
+    /// [`Backend::Scalar`] and SSE2 the
     /// directions equal [`sample`](Self::sample)'s up to the `pow`
     /// implementation (the batch's accurate tier, ≤ 1 ULP, against the
     /// platform's `powf`); the FMA backends differ by fused roundings. The
@@ -1386,8 +1408,7 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
         if let Some(n) = view.per_sample_len() {
             check_len("view", n, len)?;
         }
-        T::run_on(
-            backend,
+        Self::run_sample_job(
             SampleJob {
                 brdf: self,
                 mixture: self.mixture(),
@@ -1398,6 +1419,7 @@ pub trait SampleBrdf<T: Real>: Sealed<T> {
                 out,
                 tier: options.tier,
             },
+            backend,
         );
         Ok(())
     }
@@ -1407,12 +1429,22 @@ impl<T: Real, B: Sealed<T>> SampleBrdf<T> for B {}
 
 impl<T: Real> Sealed<T> for LambertBrdf<T> {
     #[inline]
+    fn run_sample_job(job: SampleJob<'_, Self, T>, backend: Backend) {
+        T::sample_lambert(job, backend);
+    }
+
+    #[inline]
     fn mixture(&self) -> Mixture<T> {
         Mixture::diffuse()
     }
 }
 
 impl<T: Real> Sealed<T> for ModifiedPhongBrdf<T> {
+    #[inline]
+    fn run_sample_job(job: SampleJob<'_, Self, T>, backend: Backend) {
+        T::sample_modified_phong(job, backend);
+    }
+
     #[inline]
     fn mixture(&self) -> Mixture<T> {
         let (k_d, k_s, n) = (
@@ -1430,6 +1462,11 @@ impl<T: Real> Sealed<T> for ModifiedPhongBrdf<T> {
 }
 
 impl<T: Real> Sealed<T> for BlinnPhongBrdf<T> {
+    #[inline]
+    fn run_sample_job(job: SampleJob<'_, Self, T>, backend: Backend) {
+        T::sample_blinn_phong(job, backend);
+    }
+
     #[inline]
     fn mixture(&self) -> Mixture<T> {
         let k_d = self.k_d().to_f64();
@@ -1463,15 +1500,10 @@ fn check_len(name: &'static str, len: usize, expected: usize) -> Result<(), Erro
 /// paired lane types).
 const MAX_LANES: usize = 64;
 
-struct SampleJob<'a, B, T: Real> {
-    brdf: &'a B,
-    mixture: Mixture<T>,
-    normals: Directions<'a, T>,
-    view: Directions<'a, T>,
-    u1: &'a [T],
-    u2: &'a [T],
-    out: SampleOutput<'a, T>,
-    tier: PowTier,
+/// Runs a sampling job on `backend` (lengths already checked).
+#[inline]
+pub(crate) fn run_sample<B: Brdf<T>, T: Real>(job: SampleJob<'_, B, T>, backend: Backend) {
+    T::run_on(backend, job);
 }
 
 impl<B: Brdf<T>, T: Real> Job<T> for SampleJob<'_, B, T> {
