@@ -436,13 +436,9 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
     fn run<L: Lane<Scalar = T>>(self) {
         // Several registers per step, so that their `pow` chains interleave
         // (see "What costs the time" in the `pow` module): four, except in
-        // the accurate `f64` tier, whose per-lane `pow` calls gain nothing
-        // from a longer unrolled step.
+        // the accurate `f64` tier (two: `Compiled::AccurateStep`).
         match self.tier {
-            PowTier::Accurate if T::ACCURATE_FOUR_REGISTERS => {
-                shade::<Pair<Pair<L>>, M, _>(self, AccuratePow)
-            }
-            PowTier::Accurate => shade::<Pair<L>, M, _>(self, AccuratePow),
+            PowTier::Accurate => shade::<T::AccurateStep<L>, M, _>(self, AccuratePow),
             PowTier::Fast => {
                 let pow = FastPow::new(self.model.lobe_exponent());
                 shade::<Pair<Pair<L>>, M, _>(self, pow)

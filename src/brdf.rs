@@ -168,9 +168,9 @@ pub trait Brdf<T: Real>: Copy {
         )
     }
 
-    /// Validates and runs a BRDF batch: the hook through which the built-in BRDFs reach
-    /// their drivers compiled in this crate (see `src/compiled.rs`); other
-    /// BRDFs run the generic driver.
+    /// Validates and runs a BRDF batch: the hook through which the
+    /// built-in BRDFs reach their drivers compiled in this crate (see
+    /// `src/compiled.rs`); other BRDFs run the generic driver.
     #[doc(hidden)]
     #[inline]
     fn run_brdf_job(job: BrdfJob<'_, Self, T>, options: BatchOptions) -> Result<(), Error> {

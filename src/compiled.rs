@@ -12,14 +12,15 @@
 //! the generic path (the default of the hidden hooks
 //! `ShadingModel::run_shade_job`, `Brdf::run_brdf_job`).
 //!
-//! The cost is one call per batch that is not inlined, a few nanoseconds
-//! against the microsecond of a 1 Ki batch (a shading job goes by
-//! reference, as it does to the backends: see `run_shade`); the driver
-//! itself is the same code.
+//! The cost is one call per batch that is not inlined (a few nanoseconds:
+//! against ~75 ns for a 1 Ki Lambert batch, ~400 ns for fast Phong; a
+//! shading job goes by reference, as it does to the backends, see
+//! `run_shade`); the driver itself is the same code.
 
 use crate::batch::{run_brdf, run_shade, BatchOptions, BrdfJob, ShadeJob};
 use crate::brdf::{BlinnPhongBrdf, LambertBrdf, ModifiedPhongBrdf};
 use crate::error::Error;
+use crate::lane::{Lane, Pair};
 use crate::real::Real;
 use crate::sampling::{run_sample, SampleJob};
 use crate::simd::Backend;
@@ -28,19 +29,20 @@ use crate::{BlinnPhong, Lambert, Phong};
 mod sealed {
     use super::{
         Backend, BatchOptions, BlinnPhong, BlinnPhongBrdf, BrdfJob, Error, Lambert, LambertBrdf,
-        ModifiedPhongBrdf, Phong, Real, SampleJob, ShadeJob,
+        Lane, ModifiedPhongBrdf, Phong, Real, SampleJob, ShadeJob,
     };
 
     /// The drivers of the built-in models for one scalar type (a supertrait
     /// of [`Real`], unnameable outside the crate). Each runs its job as the
     /// generic `run_shade`, `run_brdf` or `run_sample` would.
     pub trait Compiled: Sized {
-        /// Whether the accurate tier's shading batches step four registers
-        /// of samples at a time (else two): `f32`, whose table `pow` in
-        /// `f64` interleaves well; not `f64`, whose accurate `pow` is one
-        /// call per lane. A constant, so that only the chosen driver is
-        /// compiled.
-        const ACCURATE_FOUR_REGISTERS: bool;
+        /// The lanes of one step of the accurate tier's shading batches on
+        /// lanes `L`: four registers for `f32` (its table `pow` in `f64`
+        /// interleaves: 0.82–0.90 against 0.96–0.98 ns/sample with two),
+        /// two for `f64`, whose accurate `pow` is a call per lane (four
+        /// not measured there: they would only lengthen the unrolled
+        /// step). A type, so that only the chosen driver is compiled.
+        type AccurateStep<L: Lane<Scalar = Self>>: Lane<Scalar = Self>;
 
         fn shade_lambert(
             job: &mut ShadeJob<'_, Lambert<Self>, Self>,
@@ -97,9 +99,9 @@ pub(crate) use sealed::Compiled;
 /// `impl Compiled for $t`: every method forwards to the generic driver,
 /// which is instantiated right here.
 macro_rules! compiled_drivers {
-    ($($t:ty: $accurate_four:expr),*) => {$(
+    ($($t:ty: $accurate_step:ident),*) => {$(
         impl Compiled for $t {
-            const ACCURATE_FOUR_REGISTERS: bool = $accurate_four;
+            type AccurateStep<L: Lane<Scalar = $t>> = $accurate_step<L>;
 
             #[inline(never)]
             fn shade_lambert(job: &mut ShadeJob<'_, Lambert<$t>, $t>, options: BatchOptions) -> Result<(), Error> {
@@ -141,4 +143,9 @@ macro_rules! compiled_drivers {
     )*};
 }
 
-compiled_drivers!(f32: true, f64: false);
+/// Two registers (`f64`'s accurate step).
+type Pair2<L> = Pair<L>;
+/// Four registers (`f32`'s accurate step).
+type Pair4<L> = Pair<Pair<L>>;
+
+compiled_drivers!(f32: Pair4, f64: Pair2);

@@ -92,7 +92,8 @@
 //! - the batch driver runs the kernels on [`Pair`](crate::Pair) lanes,
 //!   several registers of samples per step whose instructions interleave
 //!   op by op: four (the accurate `f32` tier widens each to two `f64`
-//!   registers inside one `map_wide`, eight in all): 1.2x–1.3x on the
+//!   registers inside one `map_wide`, eight in all; the accurate `f64`
+//!   tier, a `pow` call per lane, two): 1.2x–1.3x on the
 //!   AVX-512 machine this was tuned on. For the accurate tier (sixth
 //!   session, minimum of repeated calls, ns/sample) four registers
 //!   0.82–0.90, two 0.96–0.98, one 1.11–1.23;
