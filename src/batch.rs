@@ -76,7 +76,7 @@ use crate::kernel::{self, Cosines};
 use crate::lane::{InnerLoop, Lane, Pair};
 use crate::light::Light;
 use crate::model::ShadingModel;
-use crate::pow::{AccuratePow, FastPow, PowFn, PowTier};
+use crate::pow::{AccuratePow, FastPow, FastSplit, PowFn, PowTier};
 use crate::real::Real;
 use crate::simd::{Backend, Job};
 use crate::soa::SoaVec3;
@@ -439,12 +439,31 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
         // the accurate `f64` tier (two: `Compiled::AccurateStep`).
         match self.tier {
             PowTier::Accurate => shade::<T::AccurateStep<L>, M, _>(self, AccuratePow),
-            PowTier::Fast => {
-                let pow = FastPow::new(self.model.lobe_exponent());
-                shade::<Pair<Pair<L>>, M, _>(self, pow)
-            }
+            PowTier::Fast => T::shade_fast::<L, M>(self),
         }
     }
+}
+
+/// A fast-tier shading job, the `pow` path chosen once per batch: one loop
+/// each for repeated squaring and the tables (`f32`; see [`FastSplit`]).
+#[inline(always)]
+pub(crate) fn shade_fast_split<L: Lane, M: ShadingModel<L::Scalar>>(
+    job: &mut ShadeJob<'_, M, L::Scalar>,
+) {
+    match FastPow::new(job.model.lobe_exponent()).split() {
+        FastSplit::Squaring(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
+        FastSplit::Table(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
+        FastSplit::Other(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
+    }
+}
+
+/// A fast-tier shading job with [`FastPow`] as it is (`f64`, whose fast
+/// tier has one path).
+#[inline(always)]
+pub(crate) fn shade_fast_whole<L: Lane, M: ShadingModel<L::Scalar>>(
+    job: &mut ShadeJob<'_, M, L::Scalar>,
+) {
+    shade::<Pair<Pair<L>>, M, _>(job, FastPow::new(job.model.lobe_exponent()))
 }
 
 /// Validates and runs a shading job on the chosen backend.
@@ -819,7 +838,8 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
 {
     // Past the caches, the loop prefetches this many chunks ahead (1 KiB
     // per input stream with 16 `f32` lanes) and stores non-temporally; a
-    // runtime flag, which the compiler unswitches out of the loop.
+    // runtime flag, tested in every chunk (LLVM does not unswitch a loop
+    // this large: two well-predicted branches per chunk).
     const AHEAD: usize = 16;
     let ambient = L::splat(ambient);
     let len = chunks * L::LANES;
@@ -953,7 +973,9 @@ fn shade_into<L, M, P, const TERMS: bool>(
     M: ShadingModel<L::Scalar>,
     P: PowFn<L::Scalar>,
 {
-    let ambient = model.ambient_coefficient() * ambient;
+    // `+ 0` turns a −0 into +0, which the glossy kernel's two forms of the
+    // diffuse term need to agree bit for bit (`kernel::glossy_total`).
+    let ambient = model.ambient_coefficient() * ambient + <L::Scalar as Real>::ZERO;
     let len = first.len();
     let outputs = if TERMS { 2 } else { 1 };
     let stream = core::mem::size_of_val(first) * outputs > STREAM_BYTES;

@@ -17,10 +17,13 @@
 //! shading job goes by reference, as it does to the backends, see
 //! `run_shade`); the driver itself is the same code.
 
-use crate::batch::{run_brdf, run_shade, BatchOptions, BrdfJob, ShadeJob};
+use crate::batch::{
+    run_brdf, run_shade, shade_fast_split, shade_fast_whole, BatchOptions, BrdfJob, ShadeJob,
+};
 use crate::brdf::{BlinnPhongBrdf, LambertBrdf, ModifiedPhongBrdf};
 use crate::error::Error;
 use crate::lane::{Lane, Pair};
+use crate::model::ShadingModel;
 use crate::real::Real;
 use crate::sampling::{run_sample, SampleJob};
 use crate::simd::Backend;
@@ -29,7 +32,7 @@ use crate::{BlinnPhong, Lambert, Phong};
 mod sealed {
     use super::{
         Backend, BatchOptions, BlinnPhong, BlinnPhongBrdf, BrdfJob, Error, Lambert, LambertBrdf,
-        Lane, ModifiedPhongBrdf, Phong, Real, SampleJob, ShadeJob,
+        Lane, ModifiedPhongBrdf, Phong, Real, SampleJob, ShadeJob, ShadingModel,
     };
 
     /// The drivers of the built-in models for one scalar type (a supertrait
@@ -43,6 +46,15 @@ mod sealed {
         /// not measured there: they would only lengthen the unrolled
         /// step). A type, so that only the chosen driver is compiled.
         type AccurateStep<L: Lane<Scalar = Self>>: Lane<Scalar = Self>;
+
+        /// Runs a fast-tier shading job on lanes `L`: `f32` matches its
+        /// `pow` path once per batch (a loop per path,
+        /// `batch::shade_fast_split`), `f64` has one path
+        /// (`batch::shade_fast_whole`).
+        fn shade_fast<L: Lane<Scalar = Self>, M: ShadingModel<Self>>(
+            job: &mut ShadeJob<'_, M, Self>,
+        ) where
+            Self: Real;
 
         fn shade_lambert(
             job: &mut ShadeJob<'_, Lambert<Self>, Self>,
@@ -99,9 +111,14 @@ pub(crate) use sealed::Compiled;
 /// `impl Compiled for $t`: every method forwards to the generic driver,
 /// which is instantiated right here.
 macro_rules! compiled_drivers {
-    ($($t:ty: $accurate_step:ident),*) => {$(
+    ($($t:ty: $accurate_step:ident, $shade_fast:ident),*) => {$(
         impl Compiled for $t {
             type AccurateStep<L: Lane<Scalar = $t>> = $accurate_step<L>;
+
+            #[inline(always)]
+            fn shade_fast<L: Lane<Scalar = $t>, M: ShadingModel<$t>>(job: &mut ShadeJob<'_, M, $t>) {
+                $shade_fast::<L, M>(job)
+            }
 
             #[inline(never)]
             fn shade_lambert(job: &mut ShadeJob<'_, Lambert<$t>, $t>, options: BatchOptions) -> Result<(), Error> {
@@ -148,4 +165,4 @@ type Pair2<L> = Pair<L>;
 /// Four registers (`f32`'s accurate step).
 type Pair4<L> = Pair<Pair<L>>;
 
-compiled_drivers!(f32: Pair4, f64: Pair2);
+compiled_drivers!(f32: Pair4, shade_fast_split, f64: Pair2, shade_fast_whole);

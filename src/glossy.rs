@@ -31,7 +31,8 @@ macro_rules! glossy_model {
             /// [`Error::InvalidParameter`]($crate::Error::InvalidParameter) naming `k_d`, `k_s` or `shininess`
             /// if it is NaN, infinite or negative. `−0` (as 0), subnormal and
             /// huge finite values are accepted as given (results may then
-            /// overflow to `+∞`).
+            /// overflow to `+∞`); the products `k_d·i_d` and `k_s·i_s` with a
+            /// light's powers saturate at the largest finite value.
             #[inline]
             pub fn new(k_d: T, k_s: T, shininess: T) -> Result<Self, $crate::Error> {
                 Ok(Self {
@@ -93,7 +94,13 @@ macro_rules! glossy_model {
 
             #[inline]
             fn scaled_powers(&self, light_diffuse: T, light_specular: T) -> (T, T) {
-                (self.k_d * light_diffuse, self.k_s * light_specular)
+                // Saturated: the batch kernel multiplies `k_s·i_s` by a
+                // gated 0 (`kernel::glossy_total`), which must stay 0.
+                let saturate = |p: T| if p.is_finite() { p } else { $crate::real::largest_finite() };
+                (
+                    saturate(self.k_d * light_diffuse),
+                    saturate(self.k_s * light_specular),
+                )
             }
 
             #[inline]
@@ -110,13 +117,14 @@ macro_rules! glossy_model {
                 scaled_specular: L,
                 pow: impl $crate::pow::PowFn<T>,
             ) -> L {
-                $crate::kernel::lobe_plus(
+                $crate::kernel::glossy_total(
                     c.n_dot_l,
                     $lobe_cos(c),
+                    scaled_diffuse,
                     scaled_specular,
                     self.lobe_exponent(),
                     pow,
-                    $crate::kernel::diffuse_plus(c.n_dot_l, scaled_diffuse, ambient),
+                    ambient,
                 )
             }
 

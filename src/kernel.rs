@@ -179,7 +179,7 @@ pub(crate) fn diffuse_plus<L: Lane>(n_dot_l: L, kd_id: L, addend: L) -> L {
 /// `α`, not two operations per register.
 #[inline(always)]
 fn lobe_power<L: Lane>(x: L, alpha: L::Scalar, pow: impl PowFn<L::Scalar>) -> L {
-    if alpha == <L::Scalar as crate::Real>::ZERO {
+    if pow.exponent_is_zero(alpha) {
         // `x^0 = 1` would hide a NaN or infinite cosine.
         pow.pow(x, alpha) + nan_or_zero(x)
     } else {
@@ -202,27 +202,50 @@ pub(crate) fn lobe<L: Lane>(
     L::select(n_dot_l.le(zero), zero, specular)
 }
 
-/// `addend + ks_is·max(cos, 0)^α`, the product and sum fusable; `addend`
-/// alone where `N·L ≤ 0` (selected after the sum, so that an infinite
-/// `ks_is` never meets a gated 0). Precondition: `addend` is NaN where
-/// `N·L` is (as [`diffuse_plus`]'s, through `max(N·L, 0)`), which keeps a
-/// NaN `N·L` visible. The total of one light in one
-/// multiply-add instead of a product, a select and a sum.
+/// One light's total for a glossy model, `I_a + k_d·i_d·max(N·L, 0) +
+/// k_s·i_s·max(cos, 0)^α`, the lobe `0` where `N·L ≤ 0`. NaN cosines give
+/// NaN.
+///
+/// Preconditions: `kd_id` and `ks_is` are finite (the models' scaled
+/// powers saturate), and `ambient` is not `−0` (the driver adds `+0`).
+/// Then the two forms below give the same bits, on every backend.
+///
+/// Both terms are gated by one mask, `lit = !(N·L ≤ 0)` (true for a NaN
+/// `N·L`, so that it reaches the sum and shows), and the lobe's gate is
+/// folded into the compare `pow` makes anyway ([`PowFn::pow_gated`]): the
+/// sum is one multiply-add with no select after it, which a finite
+/// `ks_is` allows (`ks_is·0 = 0` where the lobe is gated off). Where a
+/// select after a multiply-add is free (AVX-512's merge masking), the
+/// diffuse term is `select(lit, k_d·i_d·N·L + I_a, I_a)` instead of a
+/// clamp and a multiply-add: equal, since `k_d·i_d·(±0) + I_a = I_a` for a
+/// finite `k_d·i_d` and `I_a ≠ −0`. Counted on AVX-512: 3 operations
+/// (a compare and two multiply-adds) against 5 before (two clamps, a
+/// compare, two multiply-adds, one of them merge-masked).
 #[inline(always)]
-pub(crate) fn lobe_plus<L: Lane>(
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn glossy_total<L: Lane>(
     n_dot_l: L,
     lobe_cos: L,
+    kd_id: L,
     ks_is: L,
     alpha: L::Scalar,
     pow: impl PowFn<L::Scalar>,
-    addend: L,
+    ambient: L,
 ) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
-    let total = L::mul_add(ks_is, lobe_power(lobe_cos.max0(), alpha, pow), addend);
-    // `addend` where `N·L ≤ 0` or NaN (a NaN `N·L` is in `addend` too, through
-    // its `max(N·L, 0)`): the select is then the multiply-add's own merge
-    // masking on AVX-512 (`vfmadd231ps {k}`), one operation fewer.
-    L::select(zero.lt(n_dot_l), total, addend)
+    let lit = n_dot_l.not_le(zero);
+    let diffuse = if L::MASKED_MUL_ADD {
+        L::select(lit, L::mul_add(kd_id, n_dot_l, ambient), ambient)
+    } else {
+        diffuse_plus(n_dot_l, kd_id, ambient)
+    };
+    let lobe = if pow.exponent_is_zero(alpha) {
+        // `x^0 = 1` would hide a NaN or infinite cosine.
+        L::select(lit, lobe_power(lobe_cos.max0(), alpha, pow), zero)
+    } else {
+        pow.pow_gated(lobe_cos, alpha, lit)
+    };
+    L::mul_add(ks_is, lobe, diffuse)
 }
 
 /// A BRDF `diffuse + specular·max(cos, 0)^n` (no cosine factor), zero unless

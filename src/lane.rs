@@ -5,7 +5,7 @@
 //! backend. Lane types supply only these operations; the shading logic and
 //! the `pow` algorithms exist once.
 
-use core::ops::{Add, BitOr, Div, Mul, Sub};
+use core::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
 use crate::real::Real;
 
@@ -34,7 +34,7 @@ pub trait Lane:
     /// The scalar in each lane.
     type Scalar: Real;
     /// A per-lane boolean.
-    type Mask: Copy + BitOr<Output = Self::Mask>;
+    type Mask: Copy + BitOr<Output = Self::Mask> + BitAnd<Output = Self::Mask>;
     /// The `f64` lanes that hold this lane type's values widened: `Self` for
     /// `f64` lanes; for `f32` lanes, as many `f64` lanes as fit one register
     /// (the conversion is done in halves where needed).
@@ -43,6 +43,11 @@ pub trait Lane:
     const LANES: usize;
     /// `true` if [`mul_add`](Self::mul_add) fuses (one rounding).
     const FUSES_MUL_ADD: bool;
+    /// `true` if a [`select`](Self::select) between a multiply-add and its
+    /// addend costs nothing beyond the multiply-add (AVX-512's merge
+    /// masking, `vfmadd231ps {k}`): the kernels then prefer a select to a
+    /// clamp where both give the same bits.
+    const MASKED_MUL_ADD: bool = false;
 
     /// Every lane set to `value`.
     #[must_use]
@@ -109,6 +114,19 @@ pub trait Lane:
     /// mask).
     #[must_use]
     fn not_lt(self, rhs: Self) -> Self::Mask;
+
+    /// Per lane `!(self ≤ rhs)`: true where `self > rhs` or either is NaN
+    /// (one unordered compare).
+    #[must_use]
+    fn not_le(self, rhs: Self) -> Self::Mask;
+
+    /// `gate & self.not_lt(rhs)`: on AVX-512 one compare masked by `gate`
+    /// (LLVM emits a compare and a `kandw` for the `&`).
+    #[must_use]
+    #[inline(always)]
+    fn not_lt_where(self, rhs: Self, gate: Self::Mask) -> Self::Mask {
+        gate & self.not_lt(rhs)
+    }
 
     /// Per lane `if mask { if_true } else { if_false }`.
     #[must_use]
@@ -341,6 +359,13 @@ macro_rules! impl_scalar_lane {
                 self.partial_cmp(&rhs) != Some(core::cmp::Ordering::Less)
             }
             #[inline(always)]
+            fn not_le(self, rhs: Self) -> bool {
+                matches!(
+                    self.partial_cmp(&rhs),
+                    Some(core::cmp::Ordering::Greater) | None
+                )
+            }
+            #[inline(always)]
             fn select(mask: bool, if_true: Self, if_false: Self) -> Self {
                 if mask {
                     if_true
@@ -452,6 +477,14 @@ impl<M: BitOr<Output = M>> BitOr for PairMask<M> {
     }
 }
 
+impl<M: BitAnd<Output = M>> BitAnd for PairMask<M> {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, rhs: Self) -> Self {
+        Self(self.0 & rhs.0, self.1 & rhs.1)
+    }
+}
+
 macro_rules! pair_binop {
     ($tr:ident, $f:ident) => {
         impl<L: Lane> $tr for Pair<L> {
@@ -476,6 +509,7 @@ impl<L: Lane> Lane for Pair<L> {
     type Wide = L::Wide;
     const LANES: usize = 2 * L::LANES;
     const FUSES_MUL_ADD: bool = L::FUSES_MUL_ADD;
+    const MASKED_MUL_ADD: bool = L::MASKED_MUL_ADD;
 
     #[inline(always)]
     fn splat(value: Self::Scalar) -> Self {
@@ -530,6 +564,17 @@ impl<L: Lane> Lane for Pair<L> {
     #[inline(always)]
     fn not_lt(self, rhs: Self) -> Self::Mask {
         PairMask(self.0.not_lt(rhs.0), self.1.not_lt(rhs.1))
+    }
+    #[inline(always)]
+    fn not_le(self, rhs: Self) -> Self::Mask {
+        PairMask(self.0.not_le(rhs.0), self.1.not_le(rhs.1))
+    }
+    #[inline(always)]
+    fn not_lt_where(self, rhs: Self, gate: Self::Mask) -> Self::Mask {
+        PairMask(
+            self.0.not_lt_where(rhs.0, gate.0),
+            self.1.not_lt_where(rhs.1, gate.1),
+        )
     }
     #[inline(always)]
     fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self {

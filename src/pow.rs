@@ -65,10 +65,14 @@
 //! - fast tier: ~21 vector instructions: `getexp`, `getmant`, a shift and
 //!   two permutes (the logarithm's tables), 5 multiply-adds and an addition
 //!   for `log2 x`; 3 for `n` and `f`, a permute, 3 for the sixteenth times
-//!   `1 + f·Q(f)`, `scalef` and the flush's compare (the select folds into
-//!   `scalef`'s zero-masking); against ~19 for the rest of Phong (three dot
-//!   products, `R·V`, clamps, the diffuse term, the no-highlight select)
-//!   and 6 loads. The polynomial algorithm took ~39;
+//!   `1 + f·Q(f)`, `scalef` and the flush's compare (masked by the
+//!   lobe's gate `N·L > 0`; the select folds into `scalef`'s
+//!   zero-masking); against 14 for the rest of Phong (three dot products
+//!   9, `R·V` 2, its clamp, the compare `N·L > 0`, the diffuse term as a
+//!   merge-masked multiply-add and the sum as another: see
+//!   `kernel::glossy_total`) and 6 loads: 35 in all (the eighth session's
+//!   count; 37 before the gate moved into `pow`'s compare). The
+//!   polynomial algorithm took ~39;
 //! - accurate tier: per `f64` register (two per register of samples) ~26:
 //!   `getexp`, `getmant`, a shift and two two-register permutes (`vpermt2pd`,
 //!   each with a copy of the table register it overwrites), 7 multiply-adds
@@ -154,6 +158,27 @@ pub enum PowTier {
 pub trait PowFn<T: Real>: Copy {
     /// `x^exponent` lane by lane.
     fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L;
+
+    /// `max(x, 0)^exponent` where `gate` is set and `+0` where it is not,
+    /// for `exponent > 0` (a NaN `x` gives NaN where `gate` is set). The
+    /// default clamps, calls [`pow`](Self::pow) and selects; the fast tier
+    /// folds the gate into a compare it makes anyway (one operation fewer
+    /// per register on AVX-512, where a compare can be masked by another),
+    /// and its repeated squaring needs no clamp (its underflow threshold
+    /// rejects every base below it, negative ones too).
+    #[inline(always)]
+    fn pow_gated<L: Lane<Scalar = T>>(self, x: L, exponent: T, gate: L::Mask) -> L {
+        L::select(gate, self.pow(x.max0(), exponent), L::splat(T::ZERO))
+    }
+
+    /// `exponent == 0`, known without a compare where the strategy was
+    /// chosen for a positive exponent (so that no branch splits the loop
+    /// body: LLVM does not unswitch it, and a branch between a compare
+    /// and its use costs the masked-compare fold above).
+    #[inline(always)]
+    fn exponent_is_zero(self, exponent: T) -> bool {
+        exponent == T::ZERO
+    }
 }
 
 /// The platform's (or `libm`'s) `powf`, lane by lane: the scalar API's.
@@ -248,11 +273,101 @@ impl<T: Real> PowFn<T> for FastPow<T> {
     #[inline(always)]
     fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L {
         match self.path {
-            FastPath::Squaring { n, threshold } => pow_integer(x, n, threshold),
-            FastPath::Table => T::pow_table_lanes(x, exponent),
+            FastPath::Squaring { n, threshold } => pow_integer(x, n, threshold, all_lanes::<L>()),
+            FastPath::Table => T::pow_table_lanes(x, exponent, all_lanes::<L>()),
             FastPath::Lanes => x.pow_fast(exponent),
         }
     }
+
+    #[inline(always)]
+    fn pow_gated<L: Lane<Scalar = T>>(self, x: L, exponent: T, gate: L::Mask) -> L {
+        match self.path {
+            FastPath::Squaring { n, threshold } => pow_integer(x, n, threshold, gate),
+            FastPath::Table => T::pow_table_lanes(x.max0(), exponent, gate),
+            FastPath::Lanes => L::select(gate, x.max0().pow_fast(exponent), L::splat(T::ZERO)),
+        }
+    }
+}
+
+/// The fast tier's repeated-squaring path alone ([`FastPow`] for an
+/// integral exponent in `[1, 128]`, `f32`).
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug)]
+pub struct SquaringPow<T> {
+    n: u32,
+    threshold: T,
+}
+
+/// The fast tier's table path alone ([`FastPow`] for any other `α > 0`, `f32`).
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug)]
+pub struct TablePow;
+
+/// [`FastPow`]'s path as a strategy of its own: a driver that matches once
+/// per batch compiles one loop per path, with no branch in the loop (and,
+/// since LLVM selects instructions block by block, the lobe's gate then
+/// folds into the path's own compare: a masked `vcmpps`, not a `kandw`).
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug)]
+pub enum FastSplit<T> {
+    /// Repeated squaring.
+    Squaring(SquaringPow<T>),
+    /// The tables.
+    Table(TablePow),
+    /// Any other exponent (`0`, NaN, `f64` lanes): [`FastPow`] itself.
+    Other(FastPow<T>),
+}
+
+impl<T: Real> FastPow<T> {
+    /// The path as a strategy of its own.
+    #[inline]
+    #[must_use]
+    pub fn split(self) -> FastSplit<T> {
+        match self.path {
+            FastPath::Squaring { n, threshold } => {
+                FastSplit::Squaring(SquaringPow { n, threshold })
+            }
+            FastPath::Table => FastSplit::Table(TablePow),
+            FastPath::Lanes => FastSplit::Other(self),
+        }
+    }
+}
+
+impl<T: Real> PowFn<T> for SquaringPow<T> {
+    #[inline(always)]
+    fn exponent_is_zero(self, _exponent: T) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn pow<L: Lane<Scalar = T>>(self, x: L, _exponent: T) -> L {
+        pow_integer(x, self.n, self.threshold, all_lanes::<L>())
+    }
+    #[inline(always)]
+    fn pow_gated<L: Lane<Scalar = T>>(self, x: L, _exponent: T, gate: L::Mask) -> L {
+        pow_integer(x, self.n, self.threshold, gate)
+    }
+}
+
+impl<T: Real> PowFn<T> for TablePow {
+    #[inline(always)]
+    fn exponent_is_zero(self, _exponent: T) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L {
+        T::pow_table_lanes(x, exponent, all_lanes::<L>())
+    }
+    #[inline(always)]
+    fn pow_gated<L: Lane<Scalar = T>>(self, x: L, exponent: T, gate: L::Mask) -> L {
+        T::pow_table_lanes(x.max0(), exponent, gate)
+    }
+}
+
+/// A mask with every lane set (a constant after inlining).
+#[inline(always)]
+fn all_lanes<L: Lane>() -> L::Mask {
+    let zero = L::splat(<L::Scalar as Real>::ZERO);
+    zero.le(zero)
 }
 
 /// The constants of one instance of the algorithm.
@@ -599,15 +714,16 @@ fn pow_poly<L: Lane, const NL: usize, const NE: usize>(
     L::select(x.lt(infinity), result, x)
 }
 
-/// `x^n` by repeated squaring, bases below `threshold` (whose result
-/// would be subnormal or within `2^-12·n` of it) flushed to 0 first, so
-/// that no intermediate and no result is subnormal.
+/// `x^n` by repeated squaring where `gate` is set (`+0` elsewhere), bases
+/// below `threshold` (whose result would be subnormal or within `2^-12·n`
+/// of it) flushed to 0 first, so that no intermediate and no result is
+/// subnormal. Negative bases are below the threshold too: `max(x, 0)^n`.
 #[inline(always)]
-fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar) -> L {
+fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar, gate: L::Mask) -> L {
     let zero = L::splat(<L::Scalar as Real>::ZERO);
-    // NaN fails the compare and stays NaN; +∞ stays +∞; other
-    // out-of-domain values follow IEEE multiplication (negative → 0).
-    let base = L::select(x.not_lt(L::splat(threshold)), x, zero);
+    // NaN passes the compare and stays NaN; +∞ stays +∞. One masked
+    // compare on AVX-512 with the gate.
+    let base = L::select(x.not_lt_where(L::splat(threshold), gate), x, zero);
     let mut result = L::splat(<L::Scalar as Real>::ONE);
     let mut square = base;
     let mut bits = n;
@@ -633,13 +749,14 @@ pub(crate) fn fast_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
     if alpha == 0.0 {
         return L::splat(1.0);
     }
-    table_f32(x, alpha)
+    table_f32(x, alpha, all_lanes::<L>())
 }
 
-/// The fast `f32` tier's table path for `α > 0` (see [`pow_table`]).
+/// The fast `f32` tier's table path for `α > 0` (see [`pow_table`]),
+/// `+0` where `gate` is clear.
 #[inline(always)]
-pub(crate) fn table_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
-    pow_table(x, alpha, &FAST_F32)
+pub(crate) fn table_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32, gate: L::Mask) -> L {
+    pow_table(x, alpha, &FAST_F32, gate)
 }
 
 /// `c[0] + c[1]·x + … + c[N−1]·x^(N−1)` by Horner's scheme.
@@ -676,7 +793,7 @@ const SIXTEENTHS_MAGIC: f32 = 786_432.0;
 /// results past the largest `f32` overflow to `+∞` in the scaling
 /// (`1 + f·Q(f) > 0` for any `f`, so never `−∞`).
 #[inline(always)]
-fn pow_table<L: Lane<Scalar = f32>>(x: L, alpha: f32, tables: &FastTables) -> L {
+fn pow_table<L: Lane<Scalar = f32>>(x: L, alpha: f32, tables: &FastTables, gate: L::Mask) -> L {
     let one = L::splat(1.0);
     let (e, m) = x.frexp();
     let (r, log2_centre) = if L::FUSES_MUL_ADD {
@@ -703,12 +820,20 @@ fn pow_table<L: Lane<Scalar = f32>>(x: L, alpha: f32, tables: &FastTables) -> L 
     let q = horner(f, &tables.exp2);
     let result = L::mul_add(sixteenths * f, q, sixteenths).scale_pow2_floor(n);
     // Written so that the kept value is the "true" arm (a NaN `n` keeps
-    // its NaN result): a compare and a zero-masked move on AVX-512.
+    // its NaN result): a compare (masked by `gate`) and `scalef`'s
+    // zero-masking on AVX-512.
     L::select(
-        n.not_lt(L::splat(-126.0 + 1.0 / 16.0)),
+        n.not_lt_where(L::splat(-126.0 + 1.0 / 16.0), gate),
         result,
         L::splat(0.0),
     )
+}
+
+/// The fast `f64` tier behind [`Real::pow_table_lanes`] (`f64` has no
+/// table path), `+0` where `gate` is clear.
+#[inline(always)]
+pub(crate) fn table_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64, gate: L::Mask) -> L {
+    L::select(gate, fast_f64(x, alpha), L::splat(0.0))
 }
 
 /// Accurate tier, `f32` lanes: the table-driven algorithm in `f64`

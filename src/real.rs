@@ -53,10 +53,11 @@ pub trait Real:
     fn pow_fast_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L;
 
     /// The fast tier's table path for `exponent > 0` (`f32`; the polynomial
-    /// path for `f64`), without the per-call checks of the exponent.
+    /// path for `f64`), without the per-call checks of the exponent; `+0`
+    /// where `gate` is clear.
     #[doc(hidden)]
     #[must_use]
-    fn pow_table_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L;
+    fn pow_table_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self, gate: L::Mask) -> L;
 
     /// The glam vector type with this scalar: `Vec3` for `f32`, `DVec3` for `f64`.
     type Vec3: Vector3<Scalar = Self>;
@@ -141,6 +142,13 @@ pub trait Real:
     fn nibble(self, shift: u32) -> usize;
 }
 
+/// The largest finite `T`: `(2 − ε)·2^(MAX_EXP − 1)`, exact in `f64`.
+#[inline]
+pub(crate) fn largest_finite<T: Real>() -> T {
+    let top = f64::from_bits((T::MAX_EXP_POW2.to_f64() as u64 + 1023) << 52);
+    T::from_f64((2.0 - T::EPSILON.to_f64()) * top)
+}
+
 macro_rules! impl_real {
     ($t:ident, $vec:ty, $veca:ty, $libm_suffix:ident, $centred_split:expr) => {
         impl Real for $t {
@@ -170,8 +178,8 @@ macro_rules! impl_real {
                 impl_real!(@pow $t, fast)(x, exponent)
             }
             #[inline(always)]
-            fn pow_table_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self) -> L {
-                impl_real!(@pow $t, table)(x, exponent)
+            fn pow_table_lanes<L: Lane<Scalar = Self>>(x: L, exponent: Self, gate: L::Mask) -> L {
+                impl_real!(@pow $t, table)(x, exponent, gate)
             }
             #[inline]
             fn from_f64(value: f64) -> Self {
@@ -249,7 +257,7 @@ macro_rules! impl_real {
     (@pow f64, accurate) => { crate::pow::accurate_f64 };
     (@pow f64, fast) => { crate::pow::fast_f64 };
     (@pow f32, table) => { crate::pow::table_f32 };
-    (@pow f64, table) => { crate::pow::fast_f64 };
+    (@pow f64, table) => { crate::pow::table_f64 };
     (@libm f, sqrt) => { libm::sqrtf };
     (@libm f, pow) => { libm::powf };
     (@libm f, exp2) => { libm::exp2f };
@@ -274,3 +282,12 @@ impl_real!(
     d,
     f64::from_bits(0x3ff6_a09e_667f_3bcc)
 );
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn largest_finite_is_max() {
+        assert_eq!(super::largest_finite::<f32>(), f32::MAX);
+        assert_eq!(super::largest_finite::<f64>(), f64::MAX);
+    }
+}

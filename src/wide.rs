@@ -29,7 +29,7 @@
 //! # Ok::<(), shading::Error>(())
 //! ```
 
-use core::ops::{Add, BitOr, Div, Mul, Sub};
+use core::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
 use crate::lane::{lanes_or_zero, sealed, store_lanes, InnerLoop, Lane, WideFn};
 
@@ -45,6 +45,14 @@ impl<const N: usize> BitOr for MaskN<N> {
     #[inline(always)]
     fn bitor(self, rhs: Self) -> Self {
         Self(core::array::from_fn(|i| self.0[i] | rhs.0[i]))
+    }
+}
+
+impl<const N: usize> BitAnd for MaskN<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, rhs: Self) -> Self {
+        Self(core::array::from_fn(|i| self.0[i] & rhs.0[i]))
     }
 }
 
@@ -166,6 +174,15 @@ macro_rules! portable_lane {
                 MaskN(core::array::from_fn(|i| {
         self.0[i].partial_cmp(&rhs.0[i]) != Some(core::cmp::Ordering::Less)
     }))
+            }
+            #[inline(always)]
+            fn not_le(self, rhs: Self) -> MaskN<$n> {
+                MaskN(core::array::from_fn(|i| {
+                    matches!(
+                        self.0[i].partial_cmp(&rhs.0[i]),
+                        Some(core::cmp::Ordering::Greater) | None
+                    )
+                }))
             }
             #[inline(always)]
             fn select(mask: MaskN<$n>, if_true: Self, if_false: Self) -> Self {
@@ -427,6 +444,15 @@ impl Lane for F32x16 {
     fn not_lt(self, rhs: Self) -> MaskN<16> {
         MaskN(core::array::from_fn(|i| {
             self.0[i].partial_cmp(&rhs.0[i]) != Some(core::cmp::Ordering::Less)
+        }))
+    }
+    #[inline(always)]
+    fn not_le(self, rhs: Self) -> MaskN<16> {
+        MaskN(core::array::from_fn(|i| {
+            matches!(
+                self.0[i].partial_cmp(&rhs.0[i]),
+                Some(core::cmp::Ordering::Greater) | None
+            )
         }))
     }
     #[inline(always)]

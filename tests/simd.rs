@@ -2126,3 +2126,97 @@ fn reference_formulas_match_the_vector_definitions() {
     assert!((norm(blinn(2.0, true)) - 24.0 / (8.0 * pi * 2.5)).abs() < 1e-15);
     assert!((norm(blinn(8.0, false)) - 2.0 / pi).abs() < 1e-15);
 }
+
+/// Powers whose products with the coefficients overflow (`k_s·i_s =
+/// 1.2e39`) saturate at `f32::MAX` in the scalar API and in every batch:
+/// the glossy batch kernel multiplies `k_s·i_s` by its gated-off lobe, so an
+/// infinite product would turn every unlit sample into NaN. Unlit samples
+/// give the ambient term exactly; none gives NaN; the scalar API agrees on
+/// which samples are finite.
+#[test]
+fn overflowing_scaled_powers_saturate_in_every_batch() {
+    let huge = 3.0e38f32;
+    let light = Light::with_powers(Vec3::new(0.3, 0.2, 0.9).normalize(), 4.0, 4.0).unwrap();
+    let lights = [light];
+    let batch_lights = BatchLights::uniform(&lights);
+    // Normals over the whole sphere (half of them unlit), views above.
+    let count = 200;
+    let (mut n, mut v) = (Vec::new(), Vec::new());
+    for i in 0..count {
+        let t = i as f32 * 0.618_034 + 0.1;
+        let z = 2.0 * t.fract() - 1.0;
+        let phi = (t * 7.0).fract() * core::f32::consts::TAU;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        n.push(Vec3::new(r * phi.cos(), r * phi.sin(), z).normalize());
+        v.push(Vec3::new(0.2 * phi.sin(), 0.1, 1.0).normalize());
+    }
+    let soa = |d: &[Vec3]| -> [Vec<f32>; 3] {
+        [
+            d.iter().map(|d| d.x).collect(),
+            d.iter().map(|d| d.y).collect(),
+            d.iter().map(|d| d.z).collect(),
+        ]
+    };
+    let ([nx, ny, nz], [vx, vy, vz]) = (soa(&n), soa(&v));
+    let normals = Directions::Soa(SoaSlices::new(&nx, &ny, &nz).unwrap());
+    let views = Directions::Soa(SoaSlices::new(&vx, &vy, &vz).unwrap());
+    let phong = Phong::new(huge, huge, 37.5).unwrap();
+    let phong32 = Phong::new(huge, huge, 32.0).unwrap();
+    let blinn = BlinnPhong::new(huge, huge, 37.5).unwrap();
+    let ambient = 0.1f32;
+    let mut tested = 0;
+    for backend in Backend::ALL {
+        if !backend.is_available() {
+            println!("backend {backend}: not supported by this CPU: skipped");
+            continue;
+        }
+        for tier in [PowTier::Accurate, PowTier::Fast] {
+            let options = BatchOptions {
+                tier,
+                backend: Some(backend),
+            };
+            let mut out = vec![0.0f32; count];
+            let check = |name: &str, scalar: &dyn Fn(Vec3, Vec3) -> f32, out: &[f32]| {
+                for i in 0..count {
+                    let n_dot_l = f64::from(n[i].dot(light.direction()));
+                    let case = format!("{name} {backend} {tier:?} sample {i} (N·L = {n_dot_l})");
+                    assert!(!out[i].is_nan(), "{case}: NaN");
+                    let expected = scalar(n[i], v[i]);
+                    assert!(!expected.is_nan(), "{case}: scalar NaN");
+                    if n_dot_l < -1e-3 {
+                        assert_eq!(out[i], ambient, "{case}: unlit");
+                        assert_eq!(expected, ambient, "{case}: scalar unlit");
+                    } else if n_dot_l > 1e-3 {
+                        assert!(out[i] > 1e35, "{case}: lit {}", out[i]);
+                    }
+                }
+            };
+            phong
+                .intensity_batch(ambient, &normals, &views, &batch_lights, &mut out, options)
+                .unwrap();
+            check(
+                "Phong",
+                &|n, v| phong.intensity(ambient, n, v, &light),
+                &out,
+            );
+            phong32
+                .intensity_batch(ambient, &normals, &views, &batch_lights, &mut out, options)
+                .unwrap();
+            check(
+                "Phong α = 32",
+                &|n, v| phong32.intensity(ambient, n, v, &light),
+                &out,
+            );
+            blinn
+                .intensity_batch(ambient, &normals, &views, &batch_lights, &mut out, options)
+                .unwrap();
+            check(
+                "Blinn-Phong",
+                &|n, v| blinn.intensity(ambient, n, v, &light),
+                &out,
+            );
+            tested += 1;
+        }
+    }
+    assert!(tested >= 2, "the scalar backend is always available");
+}

@@ -9,7 +9,7 @@
 //! intrinsics are otherwise plain value operations.
 
 use core::arch::x86_64::*;
-use core::ops::{Add, BitOr, Div, Mul, Sub};
+use core::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
 use crate::lane::{load_short, sealed, store_short, InnerLoop, Lane, Pair, WideFn};
 use crate::simd::Job;
@@ -46,7 +46,7 @@ pub(crate) struct M32x8(__m256);
 pub(crate) struct M64x4(__m256d);
 
 macro_rules! ops {
-    ($t:ident, $m:ident, $or:ident, $add:ident, $sub:ident, $mul:ident, $div:ident) => {
+    ($t:ident, $m:ident, $or:ident, $and:ident, $add:ident, $sub:ident, $mul:ident, $div:ident) => {
         impl Add for $t {
             type Output = Self;
             #[inline(always)]
@@ -82,6 +82,13 @@ macro_rules! ops {
                 avx2!(Self($or(self.0, rhs.0)))
             }
         }
+        impl BitAnd for $m {
+            type Output = Self;
+            #[inline(always)]
+            fn bitand(self, rhs: Self) -> Self {
+                avx2!(Self($and(self.0, rhs.0)))
+            }
+        }
         impl sealed::Sealed for $t {}
     };
 }
@@ -90,6 +97,7 @@ ops!(
     F32x8,
     M32x8,
     _mm256_or_ps,
+    _mm256_and_ps,
     _mm256_add_ps,
     _mm256_sub_ps,
     _mm256_mul_ps,
@@ -99,6 +107,7 @@ ops!(
     F64x4,
     M64x4,
     _mm256_or_pd,
+    _mm256_and_pd,
     _mm256_add_pd,
     _mm256_sub_pd,
     _mm256_mul_pd,
@@ -183,6 +192,10 @@ impl Lane for F32x8 {
     #[inline(always)]
     fn not_lt(self, rhs: Self) -> M32x8 {
         avx2!(M32x8(_mm256_cmp_ps::<_CMP_NLT_UQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_le(self, rhs: Self) -> M32x8 {
+        avx2!(M32x8(_mm256_cmp_ps::<_CMP_NLE_UQ>(self.0, rhs.0)))
     }
     #[inline(always)]
     fn select(mask: M32x8, if_true: Self, if_false: Self) -> Self {
@@ -358,6 +371,10 @@ impl Lane for F64x4 {
     #[inline(always)]
     fn not_lt(self, rhs: Self) -> M64x4 {
         avx2!(M64x4(_mm256_cmp_pd::<_CMP_NLT_UQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_le(self, rhs: Self) -> M64x4 {
+        avx2!(M64x4(_mm256_cmp_pd::<_CMP_NLE_UQ>(self.0, rhs.0)))
     }
     #[inline(always)]
     fn select(mask: M64x4, if_true: Self, if_false: Self) -> Self {

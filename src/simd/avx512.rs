@@ -16,7 +16,7 @@
 //! relies on that alone.
 
 use core::arch::x86_64::*;
-use core::ops::{Add, BitOr, Div, Mul, Sub};
+use core::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
 use crate::lane::{load_short, sealed, store_short, InnerLoop, Lane, Pair, WideFn};
 use crate::real::Real;
@@ -61,11 +61,27 @@ impl BitOr for M16 {
     }
 }
 
+impl BitAnd for M16 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, rhs: Self) -> Self {
+        Self(self.0 & rhs.0)
+    }
+}
+
 impl BitOr for M8 {
     type Output = Self;
     #[inline(always)]
     fn bitor(self, rhs: Self) -> Self {
         Self(self.0 | rhs.0)
+    }
+}
+
+impl BitAnd for M8 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, rhs: Self) -> Self {
+        Self(self.0 & rhs.0)
     }
 }
 
@@ -127,6 +143,7 @@ impl Lane for F32x16 {
     type Wide = Pair<F64x8>;
     const LANES: usize = 16;
     const FUSES_MUL_ADD: bool = true;
+    const MASKED_MUL_ADD: bool = true;
 
     #[inline(always)]
     fn splat(value: f32) -> Self {
@@ -196,6 +213,16 @@ impl Lane for F32x16 {
     #[inline(always)]
     fn not_lt(self, rhs: Self) -> M16 {
         avx512!(M16(_mm512_cmp_ps_mask::<_CMP_NLT_UQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_le(self, rhs: Self) -> M16 {
+        avx512!(M16(_mm512_cmp_ps_mask::<_CMP_NLE_UQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_lt_where(self, rhs: Self, gate: M16) -> M16 {
+        avx512!(M16(_mm512_mask_cmp_ps_mask::<_CMP_NLT_UQ>(
+            gate.0, self.0, rhs.0
+        )))
     }
     #[inline(always)]
     fn select(mask: M16, if_true: Self, if_false: Self) -> Self {
@@ -316,6 +343,7 @@ impl Lane for F64x8 {
     type Wide = F64x8;
     const LANES: usize = 8;
     const FUSES_MUL_ADD: bool = true;
+    const MASKED_MUL_ADD: bool = true;
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
@@ -385,6 +413,16 @@ impl Lane for F64x8 {
     #[inline(always)]
     fn not_lt(self, rhs: Self) -> M8 {
         avx512!(M8(_mm512_cmp_pd_mask::<_CMP_NLT_UQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_le(self, rhs: Self) -> M8 {
+        avx512!(M8(_mm512_cmp_pd_mask::<_CMP_NLE_UQ>(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_lt_where(self, rhs: Self, gate: M8) -> M8 {
+        avx512!(M8(_mm512_mask_cmp_pd_mask::<_CMP_NLT_UQ>(
+            gate.0, self.0, rhs.0
+        )))
     }
     #[inline(always)]
     fn select(mask: M8, if_true: Self, if_false: Self) -> Self {

@@ -5,7 +5,7 @@
 //! equal the scalar backend's bit for bit.
 
 use core::arch::x86_64::*;
-use core::ops::{Add, BitOr, Div, Mul, Sub};
+use core::ops::{Add, BitAnd, BitOr, Div, Mul, Sub};
 
 use crate::lane::{load_short, sealed, store_short, InnerLoop, Lane, Pair, WideFn};
 use crate::simd::Job;
@@ -77,11 +77,27 @@ impl BitOr for M32x4 {
     }
 }
 
+impl BitAnd for M32x4 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, rhs: Self) -> Self {
+        sse2!(Self(_mm_and_ps(self.0, rhs.0)))
+    }
+}
+
 impl BitOr for M64x2 {
     type Output = Self;
     #[inline(always)]
     fn bitor(self, rhs: Self) -> Self {
         sse2!(Self(_mm_or_pd(self.0, rhs.0)))
+    }
+}
+
+impl BitAnd for M64x2 {
+    type Output = Self;
+    #[inline(always)]
+    fn bitand(self, rhs: Self) -> Self {
+        sse2!(Self(_mm_and_pd(self.0, rhs.0)))
     }
 }
 
@@ -160,6 +176,10 @@ impl Lane for F32x4 {
     #[inline(always)]
     fn not_lt(self, rhs: Self) -> M32x4 {
         sse2!(M32x4(_mm_cmpnlt_ps(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_le(self, rhs: Self) -> M32x4 {
+        sse2!(M32x4(_mm_cmpnle_ps(self.0, rhs.0)))
     }
     #[inline(always)]
     fn select(mask: M32x4, if_true: Self, if_false: Self) -> Self {
@@ -312,6 +332,10 @@ impl Lane for F64x2 {
     #[inline(always)]
     fn not_lt(self, rhs: Self) -> M64x2 {
         sse2!(M64x2(_mm_cmpnlt_pd(self.0, rhs.0)))
+    }
+    #[inline(always)]
+    fn not_le(self, rhs: Self) -> M64x2 {
+        sse2!(M64x2(_mm_cmpnle_pd(self.0, rhs.0)))
     }
     #[inline(always)]
     fn select(mask: M64x2, if_true: Self, if_false: Self) -> Self {
