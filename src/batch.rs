@@ -450,6 +450,10 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
 pub(crate) fn shade_fast_split<L: Lane, M: ShadingModel<L::Scalar>>(
     job: &mut ShadeJob<'_, M, L::Scalar>,
 ) {
+    if M::DIFFUSE_ONLY {
+        // No lobe, no `pow`: one loop, not three identical ones.
+        return shade::<Pair<Pair<L>>, M, _>(job, FastPow::new(job.model.lobe_exponent()));
+    }
     match FastPow::new(job.model.lobe_exponent()).split() {
         FastSplit::Squaring(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
         FastSplit::Table(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
