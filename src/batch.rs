@@ -39,7 +39,11 @@
 //!   errors ([`crate::pow`]: accurate `ε = 3u` (1.5 ULP), `τ = 2^−126`;
 //!   fast `ε = 1e-5`, `τ = 1e-11`);
 //! - the diffuse term `k_d·i_d·max(N·L, 0)` is within `k_d·i_d·5u`, and the
-//!   total adds `2u` of itself for its two sums.
+//!   total adds `2u` of itself for its two sums;
+//! - all of this while `k_d·i_d` and `k_s·i_s` are finite: the glossy
+//!   models saturate them at the largest finite value (scalar API and
+//!   batches alike), so past it a term is that value times its cosine
+//!   factor, not the product's.
 //! - Lambert's total with one light for the whole batch, on the backends
 //!   that fuse (`avx2-fma`, `avx512`), is evaluated as
 //!   `max(I_a + N·(k_d·i_d·L), I_a)`: the light scaled once, the ambient

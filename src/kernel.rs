@@ -218,9 +218,16 @@ pub(crate) fn lobe<L: Lane>(
 /// select after a multiply-add is free (AVX-512's merge masking), the
 /// diffuse term is `select(lit, k_d·i_d·N·L + I_a, I_a)` instead of a
 /// clamp and a multiply-add: equal, since `k_d·i_d·(±0) + I_a = I_a` for a
-/// finite `k_d·i_d` and `I_a ≠ −0`. Counted on AVX-512: 3 operations
-/// (a compare and two multiply-adds) against 5 before (two clamps, a
-/// compare, two multiply-adds, one of them merge-masked).
+/// finite `k_d·i_d` and `I_a ≠ −0`. Counted on AVX-512, besides `pow`
+/// and the lobe cosine's clamp (which the tables keep and the repeated
+/// squaring does not need): 3 operations (a compare and two multiply-adds)
+/// against 4 before (the clamp of `N·L`, a compare, two multiply-adds, one
+/// of them merge-masked), and `pow`'s own select is gone into its compare.
+///
+/// Zeros: with `I_a = −0` and `k_d·i_d = k_s·i_s = −0` (coefficients of
+/// `−0`, which the constructors accept) a lit sample gives `+0` here where
+/// the scalar API's sum gives `−0`; every other result is the scalar
+/// formula's, bit for bit where the lanes do not fuse.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn glossy_total<L: Lane>(

@@ -62,16 +62,17 @@
 //! Counted in the AVX-512 code of a Phong batch (16 `f32` lanes per
 //! register), per register of samples:
 //!
-//! - fast tier: ~21 vector instructions: `getexp`, `getmant`, a shift and
+//! - fast tier: 20 vector instructions: `getexp`, `getmant`, a shift and
 //!   two permutes (the logarithm's tables), 5 multiply-adds and an addition
 //!   for `log2 x`; 3 for `n` and `f`, a permute, 3 for the sixteenth times
 //!   `1 + f·Q(f)`, `scalef` and the flush's compare (masked by the
 //!   lobe's gate `N·L > 0`; the select folds into `scalef`'s
-//!   zero-masking); against 14 for the rest of Phong (three dot products
+//!   zero-masking); against 15 for the rest of Phong (three dot products
 //!   9, `R·V` 2, its clamp, the compare `N·L > 0`, the diffuse term as a
 //!   merge-masked multiply-add and the sum as another: see
-//!   `kernel::glossy_total`) and 6 loads: 35 in all (the eighth session's
-//!   count; 37 before the gate moved into `pow`'s compare). The
+//!   `kernel::glossy_total`), besides 6 loads and a store: 35 in all (the
+//!   eighth session's count; 37 before the gate moved into `pow`'s
+//!   compare). The
 //!   polynomial algorithm took ~39;
 //! - accurate tier: per `f64` register (two per register of samples) ~26:
 //!   `getexp`, `getmant`, a shift and two two-register permutes (`vpermt2pd`,
@@ -135,8 +136,9 @@
 //! with `y` through the relative error of `log2 x` (relative ≤ 2e-5 up to
 //! `y = 127`, measured 7.0e-6 at `y ≈ 112`), and it returns `+∞` past the
 //! largest finite result (the table path from `scalef`'s overflow; the
-//! squaring from the product's). Negative `x` never reaches `pow` (the lobe
-//! clamps at 0).
+//! squaring from the product's). Negative `x` gives 0: the lobe clamps at 0
+//! before `pow`, except in the gated form ([`PowFn::pow_gated`]) of the
+//! repeated squaring, whose threshold rejects every base below it.
 
 use crate::lane::{Lane, WideFn};
 use crate::real::Real;

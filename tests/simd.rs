@@ -2131,8 +2131,8 @@ fn reference_formulas_match_the_vector_definitions() {
 /// 1.2e39`) saturate at `f32::MAX` in the scalar API and in every batch:
 /// the glossy batch kernel multiplies `k_s·i_s` by its gated-off lobe, so an
 /// infinite product would turn every unlit sample into NaN. Unlit samples
-/// give the ambient term exactly; none gives NaN; the scalar API agrees on
-/// which samples are finite.
+/// give the ambient term exactly, in the batches and the scalar API; no
+/// sample gives NaN in either; lit ones are at least `f32::MAX·1e-3`.
 #[test]
 fn overflowing_scaled_powers_saturate_in_every_batch() {
     let huge = 3.0e38f32;
@@ -2164,6 +2164,12 @@ fn overflowing_scaled_powers_saturate_in_every_batch() {
     let phong32 = Phong::new(huge, huge, 32.0).unwrap();
     let blinn = BlinnPhong::new(huge, huge, 37.5).unwrap();
     let ambient = 0.1f32;
+    let unlit = n
+        .iter()
+        .filter(|n| n.dot(light.direction()) < -1e-3)
+        .count();
+    let lit = n.iter().filter(|n| n.dot(light.direction()) > 1e-3).count();
+    assert!(unlit >= 50 && lit >= 50, "{unlit} unlit, {lit} lit samples");
     let mut tested = 0;
     for backend in Backend::ALL {
         if !backend.is_available() {
