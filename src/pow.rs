@@ -272,21 +272,23 @@ impl<T: Real> PowFn<T> for AccuratePow {
 }
 
 impl<T: Real> PowFn<T> for FastPow<T> {
+    // The per-path strategies are the implementation; this matches on the
+    // path in every call (the lanes' own `pow_fast` for the rest).
     #[inline(always)]
     fn pow<L: Lane<Scalar = T>>(self, x: L, exponent: T) -> L {
-        match self.path {
-            FastPath::Squaring { n, threshold } => pow_integer(x, n, threshold, all_lanes::<L>()),
-            FastPath::Table => T::pow_table_lanes(x, exponent, all_lanes::<L>()),
-            FastPath::Lanes => x.pow_fast(exponent),
+        match self.split() {
+            FastSplit::Squaring(pow) => pow.pow(x, exponent),
+            FastSplit::Table(pow) => pow.pow(x, exponent),
+            FastSplit::Other(_) => x.pow_fast(exponent),
         }
     }
 
     #[inline(always)]
     fn pow_gated<L: Lane<Scalar = T>>(self, x: L, exponent: T, gate: L::Mask) -> L {
-        match self.path {
-            FastPath::Squaring { n, threshold } => pow_integer(x, n, threshold, gate),
-            FastPath::Table => T::pow_table_lanes(x.max0(), exponent, gate),
-            FastPath::Lanes => L::select(gate, x.max0().pow_fast(exponent), L::splat(T::ZERO)),
+        match self.split() {
+            FastSplit::Squaring(pow) => pow.pow_gated(x, exponent, gate),
+            FastSplit::Table(pow) => pow.pow_gated(x, exponent, gate),
+            FastSplit::Other(_) => L::select(gate, x.max0().pow_fast(exponent), L::splat(T::ZERO)),
         }
     }
 }
