@@ -849,6 +849,10 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
     // runtime flag, tested in every chunk (LLVM does not unswitch a loop
     // this large: two well-predicted branches per chunk).
     const AHEAD: usize = 16;
+    // A copy in registers: through the reference, the model's fields were
+    // reloaded (and Blinn-Phong's `α/2` recomputed) in every chunk, LLVM
+    // not proving that the output stores leave them alone.
+    let model = *model;
     let ambient = L::splat(ambient);
     let len = chunks * L::LANES;
     let (normals, view) = (ChunkSource::<L>::cut(normals, len), view.cut(len));
@@ -882,6 +886,21 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                     }
                 }};
             }
+            // One light for every sample and a model that wants `2(N·L)`
+            // (Phong's `R·V`): `N·(2L)` saves the doubling's addition,
+            // where both scalings are exact (then the bits are those of
+            // the other loop, unless a product `Nᵢ·Lᵢ` overflows past half
+            // the largest finite value or is subnormal).
+            let doubled = if M::DOUBLED_N_DOT_L && !TERMS && L::FUSES_MUL_ADD {
+                ChunkSource::<L>::uniform(&directions).and_then(|l| {
+                    let two_l = l.map(|c| c + c);
+                    let half_d = d * <L::Scalar as Real>::HALF;
+                    (two_l.iter().all(|c| c.is_finite()) && half_d + half_d == d)
+                        .then_some((l, two_l, half_d))
+                })
+            } else {
+                None
+            };
             if let Some([x, y, z]) = uniform {
                 // One light for every sample, no lobe: the light scaled
                 // once, four operations per chunk (`kernel::diffuse_total_prescaled`).
@@ -891,6 +910,25 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                         ChunkSource::<L>::prefetch(&normals, k + AHEAD);
                     }
                     let total = kernel::diffuse_total_prescaled(normals.chunk(k), scaled, ambient);
+                    store_total!(total, k);
+                }
+            } else if let Some((l, two_l, half_d)) = doubled {
+                let l = SoaVec3::new(L::splat(l[0]), L::splat(l[1]), L::splat(l[2]));
+                let two_l =
+                    SoaVec3::new(L::splat(two_l[0]), L::splat(two_l[1]), L::splat(two_l[2]));
+                let (half_diffuse, specular) = (L::splat(half_d), L::splat(s));
+                for k in 0..chunks {
+                    if stream {
+                        ChunkSource::<L>::prefetch(&normals, k + AHEAD);
+                        view.prefetch(k + AHEAD);
+                    }
+                    let n = normals.chunk(k);
+                    let c = Cosines {
+                        n_dot_l: n.dot(two_l),
+                        ..n.cosines(l, view.chunk(k))
+                    };
+                    let total =
+                        model.light_total_doubled_with(c, ambient, half_diffuse, specular, pow);
                     store_total!(total, k);
                 }
             } else {

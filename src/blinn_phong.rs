@@ -37,5 +37,7 @@ glossy_model!(
     BlinnPhong,
     kernel::n_dot_h_squared,
     kernel::blinn_phong_exponent,
-    shade_blinn_phong
+    shade_blinn_phong,
+    // The half vector does not use `N·L`: nothing to save.
+    doubled: false, kernel::n_dot_h_squared
 );

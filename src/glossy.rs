@@ -8,10 +8,18 @@
 /// Defines a glossy model type: its parameters, validation, getters and
 /// its [`ShadingModel`] implementation with the given lobe base (a
 /// function of the [`Cosines`](crate::Cosines)), the exponent it is
-/// raised to (a function of the shininess `α`) and its batch driver (a
-/// method of `crate::compiled::Compiled`).
+/// raised to (a function of the shininess `α`), its batch driver (a
+/// method of `crate::compiled::Compiled`), and whether the lobe base is
+/// cheaper from `2(N·L)` (`ShadingModel::DOUBLED_N_DOT_L`) with the
+/// function that computes it from cosines holding `2(N·L)`.
 macro_rules! glossy_model {
-    ($(#[$doc:meta])* $name:ident, $lobe_cos:path, $lobe_exponent:path, $compiled:ident) => {
+    (
+        $(#[$doc:meta])* $name:ident,
+        $lobe_cos:path,
+        $lobe_exponent:path,
+        $compiled:ident,
+        doubled: $doubled:expr, $lobe_cos_doubled:path
+    ) => {
         $(#[$doc])*
         #[derive(Clone, Copy, Debug, PartialEq)]
         pub struct $name<T: $crate::Real = f32> {
@@ -121,6 +129,30 @@ macro_rules! glossy_model {
                     c.n_dot_l,
                     $lobe_cos(c),
                     scaled_diffuse,
+                    scaled_specular,
+                    self.lobe_exponent(),
+                    pow,
+                    ambient,
+                )
+            }
+
+            const DOUBLED_N_DOT_L: bool = $doubled;
+
+            #[inline(always)]
+            fn light_total_doubled_with<L: $crate::Lane<Scalar = T>>(
+                &self,
+                doubled: $crate::Cosines<L>,
+                ambient: L,
+                half_scaled_diffuse: L,
+                scaled_specular: L,
+                pow: impl $crate::pow::PowFn<T>,
+            ) -> L {
+                // `glossy_total` reads `N·L` only through its sign and the
+                // product `k_d·i_d·N·L`, which the halved power keeps.
+                $crate::kernel::glossy_total(
+                    doubled.n_dot_l,
+                    $lobe_cos_doubled(doubled),
+                    half_scaled_diffuse,
                     scaled_specular,
                     self.lobe_exponent(),
                     pow,

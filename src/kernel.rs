@@ -87,6 +87,14 @@ pub(crate) fn r_dot_v<L: Lane>(c: Cosines<L>) -> L {
     L::mul_sub(c.n_dot_l + c.n_dot_l, c.n_dot_v, c.l_dot_v)
 }
 
+/// [`r_dot_v`] from cosines whose `n_dot_l` holds `2(N·L)` (computed as
+/// `N·(2L)`, the same bits while no product `Nᵢ·(2Lᵢ)` overflows or is
+/// subnormal): the doubling's addition is gone.
+#[inline(always)]
+pub(crate) fn r_dot_v_doubled<L: Lane>(doubled: Cosines<L>) -> L {
+    L::mul_sub(doubled.n_dot_l, doubled.n_dot_v, doubled.l_dot_v)
+}
+
 /// `N·H = N·(L+V) / |L+V|`; `0` where `L = −V` (no bisector).
 #[inline(always)]
 pub(crate) fn n_dot_h<L: Lane>(c: Cosines<L>) -> L {

@@ -128,6 +128,17 @@ pub trait Lane:
         gate & self.not_lt(rhs)
     }
 
+    /// Per lane `self·self` where `mask` is set, `+0` elsewhere; the
+    /// cleared lanes are never multiplied (a tiny `self` there would make
+    /// a subnormal product, which costs a slow path). On AVX-512 one
+    /// zero-masked multiply, elsewhere a select and a multiply.
+    #[must_use]
+    #[inline(always)]
+    fn square_where(self, mask: Self::Mask) -> Self {
+        let kept = Self::select(mask, self, Self::splat(<Self::Scalar as Real>::ZERO));
+        kept * kept
+    }
+
     /// Per lane `if mask { if_true } else { if_false }`.
     #[must_use]
     fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self;
@@ -575,6 +586,10 @@ impl<L: Lane> Lane for Pair<L> {
             self.0.not_lt_where(rhs.0, gate.0),
             self.1.not_lt_where(rhs.1, gate.1),
         )
+    }
+    #[inline(always)]
+    fn square_where(self, mask: Self::Mask) -> Self {
+        Self(self.0.square_where(mask.0), self.1.square_where(mask.1))
     }
     #[inline(always)]
     fn select(mask: Self::Mask, if_true: Self, if_false: Self) -> Self {

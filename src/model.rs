@@ -90,6 +90,42 @@ pub trait ShadingModel<T: Real>: Copy {
         ambient + d + s
     }
 
+    /// `true` if [`light_total_doubled_with`](Self::light_total_doubled_with)
+    /// is cheaper than [`light_total_with`](Self::light_total_with): Phong,
+    /// whose `R·V` needs `2(N·L)`. Batches with one light for every sample
+    /// then compute `N·(2L)` (one operation fewer per register than `N·L`
+    /// and its doubling) on lanes whose `mul_add` fuses.
+    #[doc(hidden)]
+    const DOUBLED_N_DOT_L: bool = false;
+
+    /// [`light_total_with`](Self::light_total_with) from `2(N·L)` in
+    /// `doubled.n_dot_l` and `k_d·i_d/2` in `half_scaled_diffuse`, the
+    /// other cosines as usual. Precondition: both are exact (the driver
+    /// checks that `2L` is finite and that `k_d·i_d` halves exactly), so
+    /// that the result has the bits of `light_total_with` unless a product
+    /// `Nᵢ·Lᵢ` overflows past half the largest finite value or is
+    /// subnormal. This default undoes the scaling; models that set
+    /// [`DOUBLED_N_DOT_L`](Self::DOUBLED_N_DOT_L) use the doubled cosine
+    /// directly.
+    #[doc(hidden)]
+    #[inline(always)]
+    #[must_use]
+    fn light_total_doubled_with<L: Lane<Scalar = T>>(
+        &self,
+        doubled: Cosines<L>,
+        ambient: L,
+        half_scaled_diffuse: L,
+        scaled_specular: L,
+        pow: impl PowFn<T>,
+    ) -> L {
+        let c = Cosines {
+            n_dot_l: doubled.n_dot_l * L::splat(T::HALF),
+            ..doubled
+        };
+        let scaled_diffuse = half_scaled_diffuse + half_scaled_diffuse;
+        self.light_total_with(c, ambient, scaled_diffuse, scaled_specular, pow)
+    }
+
     /// `true` if the model's total is `I_a + k_d·i_d·max(N·L, 0)` alone (no
     /// specular term): batches with one light for every sample then take
     /// the four-operation form `max(I_a + N·(k_d·i_d·L), I_a)` on lanes

@@ -33,5 +33,6 @@ glossy_model!(
     Phong,
     kernel::r_dot_v,
     kernel::phong_exponent,
-    shade_phong
+    shade_phong,
+    doubled: true, kernel::r_dot_v_doubled
 );

@@ -727,10 +727,20 @@ fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar, gate: L::Mask) -> L 
     let zero = L::splat(<L::Scalar as Real>::ZERO);
     // NaN passes the compare and stays NaN; +∞ stays +∞. One masked
     // compare on AVX-512 with the gate.
-    let base = L::select(x.not_lt_where(L::splat(threshold), gate), x, zero);
+    let kept = x.not_lt_where(L::splat(threshold), gate);
+    // For even `n` the flush and the first squaring are one zero-masked
+    // multiply on AVX-512 (`x²` of a flushed lane is never formed); the
+    // products are the plain binary method's, in its order: the same bits.
+    // (Measured and left out: starting `result` at the lowest set bit's
+    // power instead of 1, with a counted loop for the trailing zeros,
+    // saves the multiply by 1 but was slower: LLVM unrolls that loop and
+    // shuffles the mask registers around its branches.)
+    let (mut square, mut bits) = if n & 1 == 0 && n > 0 {
+        (x.square_where(kept), n >> 1)
+    } else {
+        (L::select(kept, x, zero), n)
+    };
     let mut result = L::splat(<L::Scalar as Real>::ONE);
-    let mut square = base;
-    let mut bits = n;
     loop {
         if bits & 1 == 1 {
             result = result * square;

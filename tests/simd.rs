@@ -2226,3 +2226,94 @@ fn overflowing_scaled_powers_saturate_in_every_batch() {
     }
     assert!(tested >= 2, "the scalar backend is always available");
 }
+
+/// One light for every sample takes `N·(2L)` for Phong on FMA lanes
+/// (`ShadingModel::DOUBLED_N_DOT_L`); the same light given per sample
+/// takes `N·L` doubled. For unit vectors the two loops must give the same
+/// bits, on every backend and tier, also where the driver falls back
+/// (a scaled diffuse power that does not halve exactly).
+#[test]
+fn uniform_light_gives_the_bits_of_the_same_light_per_sample() {
+    let count = 203;
+    let mut rng = Rng::new(0x2d0b_1ed1);
+    let l = Vec3::from_array(random_unit(&mut rng));
+    let mut n = Vec::new();
+    let mut v = Vec::new();
+    for _ in 0..count {
+        n.push(Vec3::from_array(random_unit(&mut rng)));
+        // Views near the mirror direction half of the time: highlights.
+        let mirror = (2.0 * n.last().unwrap().dot(l) * *n.last().unwrap() - l).normalize();
+        let r = Vec3::from_array(random_unit(&mut rng));
+        v.push(if rng.below(2) == 0 {
+            (mirror + 0.05 * r).normalize()
+        } else {
+            r
+        });
+    }
+    let soa = |d: &[Vec3]| -> [Vec<f32>; 3] {
+        [
+            d.iter().map(|d| d.x).collect(),
+            d.iter().map(|d| d.y).collect(),
+            d.iter().map(|d| d.z).collect(),
+        ]
+    };
+    let ([nx, ny, nz], [vx, vy, vz]) = (soa(&n), soa(&v));
+    let ls = soa(&vec![l; count]);
+    let normals = Directions::Soa(SoaSlices::new(&nx, &ny, &nz).unwrap());
+    let views = Directions::Soa(SoaSlices::new(&vx, &vy, &vz).unwrap());
+    let per_sample = Directions::Soa(SoaSlices::new(&ls[0], &ls[1], &ls[2]).unwrap());
+    let (i_d, i_s) = (1.0f32, 1.3f32);
+    let lights = [Light::with_powers(l, i_d, i_s).unwrap()];
+    let uniform = BatchLights::uniform(&lights);
+    let varying = BatchLights::per_sample(per_sample, i_d, i_s).unwrap();
+    // Three times the smallest subnormal has no exact half: the driver
+    // keeps `N·L` (with `I_a = 0`, a wrong choice would show in the
+    // diffuse term's last bits where the lobe is 0).
+    let diffuse_coefficients = [0.6f32, f32::from_bits(3), 0.0];
+    let mut lit = 0;
+    let mut tested = 0;
+    for backend in Backend::ALL {
+        if !backend.is_available() {
+            println!("backend {backend}: not supported by this CPU: skipped");
+            continue;
+        }
+        for tier in [PowTier::Accurate, PowTier::Fast] {
+            let options = BatchOptions {
+                tier,
+                backend: Some(backend),
+            };
+            for (k_d, ambient) in diffuse_coefficients
+                .into_iter()
+                .flat_map(|k| [(k, 0.1), (k, 0.0)])
+            {
+                for alpha in [37.5f32, 32.0, 1.0, 0.0, 128.0] {
+                    let phong = Phong::new(k_d, 0.4, alpha).unwrap();
+                    let (mut a, mut b) = (vec![0.0f32; count], vec![0.0f32; count]);
+                    phong
+                        .intensity_batch(ambient, &normals, &views, &uniform, &mut a, options)
+                        .unwrap();
+                    phong
+                        .intensity_batch(ambient, &normals, &views, &varying, &mut b, options)
+                        .unwrap();
+                    for i in 0..count {
+                        assert!(
+                            same_bits_f32(a[i], b[i]),
+                            "{backend} {tier:?} k_d = {k_d:e} I_a = {ambient} α = {alpha} sample {i}: \
+                             uniform {:e} ({:08x}) vs per sample {:e} ({:08x})",
+                            a[i],
+                            a[i].to_bits(),
+                            b[i],
+                            b[i].to_bits()
+                        );
+                        if a[i] > ambient + 0.6 + 0.4 * 0.5 {
+                            lit += 1;
+                        }
+                    }
+                }
+            }
+            tested += 1;
+        }
+    }
+    assert!(tested >= 2, "the scalar backend is always available");
+    assert!(lit > 0, "no sample with a visible highlight");
+}

@@ -225,6 +225,10 @@ impl Lane for F32x16 {
         )))
     }
     #[inline(always)]
+    fn square_where(self, mask: M16) -> Self {
+        avx512!(Self(_mm512_maskz_mul_ps(mask.0, self.0, self.0)))
+    }
+    #[inline(always)]
     fn select(mask: M16, if_true: Self, if_false: Self) -> Self {
         avx512!(Self(_mm512_mask_blend_ps(mask.0, if_false.0, if_true.0)))
     }
@@ -423,6 +427,10 @@ impl Lane for F64x8 {
         avx512!(M8(_mm512_mask_cmp_pd_mask::<_CMP_NLT_UQ>(
             gate.0, self.0, rhs.0
         )))
+    }
+    #[inline(always)]
+    fn square_where(self, mask: M8) -> Self {
+        avx512!(Self(_mm512_maskz_mul_pd(mask.0, self.0, self.0)))
     }
     #[inline(always)]
     fn select(mask: M8, if_true: Self, if_false: Self) -> Self {
