@@ -193,6 +193,38 @@ pub struct LibmPow;
 #[derive(Clone, Copy, Debug)]
 pub struct AccuratePow;
 
+/// The repeated-squaring path's underflow thresholds, `f32` of
+/// `2^(−126/n)·(1 + 2^−12)` for `n = 1..=128` (index `n − 1`; see
+/// [`FastPow::new`]). A table rather than libm's `exp2` per batch: that
+/// call was ~10 ns of every fast `f32` batch with an integral exponent
+/// (about 0.01 ns/sample at 1 Ki samples). The unit test recomputes each
+/// entry with libm.
+#[rustfmt::skip]
+const SQUARING_THRESHOLDS: [f32; 128] = [
+    1.1757813e-38, 1.0844669e-19, 2.274292e-13, 3.2935266e-10, 2.5950763e-8, 4.769536e-7,
+    3.8156286e-6, 1.8150291e-5, 6.105006e-5, 1.6111207e-4, 3.564054e-4, 6.907026e-4,
+    1.2090121e-3, 1.9536018e-3, 2.9611066e-3, 4.2608357e-3, 5.874116e-3, 7.814407e-3,
+    1.0087925e-2, 1.2694542e-2, 1.5628815e-2, 1.8881006e-2, 2.2438053e-2, 2.6284428e-2,
+    3.0402888e-2, 3.4775097e-2, 3.9382145e-2, 4.4204965e-2, 4.9224645e-2, 5.4422695e-2,
+    5.9781216e-2, 6.5283045e-2, 7.091184e-2, 7.665214e-2, 8.248938e-2, 8.840993e-2,
+    9.4401054e-2, 1.0045092e-1, 1.06548555e-1, 1.1268381e-1, 1.1884733e-1, 1.2503052e-1,
+    1.3122547e-1, 1.3742495e-1, 1.4362235e-1, 1.4981166e-1, 1.5598737e-1, 1.6214453e-1,
+    1.682786e-1, 1.7438552e-1, 1.8046162e-1, 1.8650359e-1, 1.9250844e-1, 1.9847357e-1,
+    2.0439659e-1, 2.1027543e-1, 2.1610822e-1, 2.2189336e-1, 2.2762942e-1, 2.333152e-1,
+    2.3894963e-1, 2.4453183e-1, 2.5006104e-1, 2.5553665e-1, 2.609582e-1, 2.6632527e-1,
+    2.7163762e-1, 2.7689502e-1, 2.820974e-1, 2.872447e-1, 2.92337e-1, 2.9737437e-1, 3.02357e-1,
+    3.0728504e-1, 3.1215882e-1, 3.1697863e-1, 3.2174477e-1, 3.2645762e-1, 3.3111757e-1,
+    3.3572507e-1, 3.4028056e-1, 3.447845e-1, 3.4923738e-1, 3.5363972e-1, 3.57992e-1,
+    3.6229476e-1, 3.6654857e-1, 3.7075394e-1, 3.7491146e-1, 3.7902164e-1, 3.830851e-1,
+    3.8710234e-1, 3.9107397e-1, 3.9500058e-1, 3.988827e-1, 4.0272087e-1, 4.0651575e-1,
+    4.1026783e-1, 4.1397768e-1, 4.176459e-1, 4.2127302e-1, 4.2485958e-1, 4.2840618e-1,
+    4.3191332e-1, 4.3538156e-1, 4.388114e-1, 4.4220343e-1, 4.455581e-1, 4.48876e-1,
+    4.5215762e-1, 4.5540342e-1, 4.5861396e-1, 4.617897e-1, 4.6493116e-1, 4.680388e-1,
+    4.711131e-1, 4.741545e-1, 4.771635e-1, 4.8014054e-1, 4.8308608e-1, 4.8600057e-1,
+    4.8888442e-1, 4.9173805e-1, 4.9456194e-1, 4.9735647e-1, 5.001221e-1, 5.028591e-1,
+    5.05568e-1,
+];
+
 /// The fast tier, prepared for one exponent: which path it takes, and the
 /// repeated-squaring path's underflow threshold, are decided once per batch
 /// rather than per chunk.
@@ -237,9 +269,7 @@ impl<T: Real> FastPow<T> {
             // `T`; it flushes the normal results in `[2^-126, (1 +
             // 2^-12)^n·2^-126)` (≤ 1.04·2^-126, absolute error < 5e-40, far
             // inside the tier's 1e-11) besides every subnormal one.
-            let threshold = T::from_f64(
-                <f64 as Real>::exp2(-126.0 / f64::from(n)) * (1.0 + <f64 as Real>::exp2(-12.0)),
-            );
+            let threshold = T::from_f64(f64::from(SQUARING_THRESHOLDS[n as usize - 1]));
             Self {
                 path: FastPath::Squaring { n, threshold },
             }
@@ -1009,7 +1039,28 @@ pub(crate) fn accurate_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64) -> L {
 
 #[cfg(all(test, feature = "std"))]
 mod tests {
-    use super::{ACCURATE_F64, FAST_F32};
+    use super::{ACCURATE_F64, FAST_F32, SQUARING_THRESHOLDS};
+
+    /// Each squaring threshold is the `f32` of its definition with `std`'s
+    /// `exp2`, and does its job: the threshold to the `n` is normal (no
+    /// subnormal result or intermediate above it, in exact arithmetic with
+    /// the margin to spare), and the largest `f32` below it gives a result
+    /// within `1.04·2^−126` (flushing it loses nothing the tier can see).
+    #[test]
+    fn squaring_thresholds_match_their_definition() {
+        for n in 1..=128u32 {
+            let t = SQUARING_THRESHOLDS[n as usize - 1];
+            let defined = (-126.0 / f64::from(n)).exp2() * (1.0 + (-12.0f64).exp2());
+            assert_eq!(t, defined as f32, "n = {n}");
+            let min_normal = f64::from(f32::MIN_POSITIVE);
+            assert!(
+                f64::from(t).powi(n as i32) >= min_normal * (1.0 + (-13.0f64).exp2()),
+                "n = {n}"
+            );
+            let below = f64::from(f32::from_bits(t.to_bits() - 1));
+            assert!(below.powi(n as i32) < 1.04 * min_normal, "n = {n}");
+        }
+    }
 
     /// The accurate tier's tables against their definitions: the fast
     /// tier's `T_j` (so `m·T_j` is exact in `f64`: at most 48 bits), `L_j`
