@@ -765,21 +765,30 @@ fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar, gate: L::Mask) -> L 
     // power instead of 1, with a counted loop for the trailing zeros,
     // saves the multiply by 1 but was slower: LLVM unrolls that loop and
     // shuffles the mask registers around its branches.)
-    let (mut square, mut bits) = if n & 1 == 0 && n > 0 {
+    if n == 0 {
+        return L::splat(<L::Scalar as Real>::ONE);
+    }
+    let (mut square, mut bits) = if n & 1 == 0 {
         (x.square_where(kept), n >> 1)
     } else {
         (L::select(kept, x, zero), n)
     };
-    let mut result = L::splat(<L::Scalar as Real>::ONE);
+    // Up to the lowest set bit, then the result starts at that power (not
+    // at 1: LLVM cannot fold a multiply by 1 in a loop over a runtime `n`).
+    while bits & 1 == 0 {
+        square = square * square;
+        bits >>= 1;
+    }
+    let mut result = square;
     loop {
-        if bits & 1 == 1 {
-            result = result * square;
-        }
         bits >>= 1;
         if bits == 0 {
             break;
         }
         square = square * square;
+        if bits & 1 == 1 {
+            result = result * square;
+        }
     }
     result
 }

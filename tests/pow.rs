@@ -583,7 +583,11 @@ fn squaring_routes() -> Vec<Route> {
 #[test]
 fn integral_exponents_by_repeated_squaring() {
     let mut rng = TestRng::new(8);
-    for alpha in [8.0f32, 16.0, 32.0, 64.0, 128.0] {
+    // Powers of two (squarings only) and other integers (squarings and
+    // products of them: the binary method's other branch).
+    for alpha in [
+        8.0f32, 16.0, 32.0, 64.0, 128.0, 3.0, 5.0, 6.0, 7.0, 12.0, 100.0, 127.0,
+    ] {
         // Bases whose powers are normal, spread over the whole range.
         let lo = 2f64.powf(-125.0 / f64::from(alpha));
         let xs: Vec<f32> = (0..4096)
@@ -613,7 +617,7 @@ fn integral_exponents_by_repeated_squaring() {
 #[test]
 fn repeated_squaring_flush_edge() {
     let mut fails = Vec::new();
-    for alpha in [2.0f32, 8.0, 16.0, 32.0, 64.0, 128.0] {
+    for alpha in [2.0f32, 8.0, 16.0, 32.0, 64.0, 128.0, 3.0, 6.0, 100.0, 127.0] {
         let n = f64::from(alpha);
         let mut xs = Vec::new();
         // The bases around 2^(-126/n) and around the kept edge.
