@@ -100,7 +100,7 @@ pub(crate) fn r_dot_v_doubled<L: Lane>(doubled: Cosines<L>) -> L {
 pub(crate) fn n_dot_h<L: Lane>(c: Cosines<L>) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
     let n_dot_h = c.n_dot_half_sum / c.half_sum_len2.sqrt();
-    L::select(c.half_sum_len2.le(zero), zero, n_dot_h)
+    L::select(c.half_sum_len2.not_le(zero), n_dot_h, zero)
 }
 
 /// Blinn-Phong's lobe base `(N·H)⁺² = N·(L+V)·max(N·(L+V), 0) / |L+V|²`
@@ -123,7 +123,9 @@ pub(crate) fn n_dot_h_squared<L: Lane>(c: Cosines<L>) -> L {
     // as the documented outcome of an infinite direction requires.
     let s = c.n_dot_half_sum;
     let b = (s * s.max0()) / c.half_sum_len2;
-    L::select(c.half_sum_len2.le(zero), zero, b)
+    // Kept where `!(|L+V|² ≤ 0)` (NaN too): one compare for the quotient's
+    // zero-masking on AVX-512, where `≤` would add a mask inversion.
+    L::select(c.half_sum_len2.not_le(zero), b, zero)
 }
 
 /// The exponent of Phong's lobe base `R·V`: `α` itself.

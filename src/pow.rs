@@ -72,8 +72,17 @@
 //!   merge-masked multiply-add and the sum as another: see
 //!   `kernel::glossy_total`), besides 6 loads and a store: 35 in all (the
 //!   eighth session's count; 37 before the gate moved into `pow`'s
-//!   compare). The
+//!   compare), 34 since one uniform light's `2(N·L)` is `N·(2L)` (ninth
+//!   session; `ShadingModel::DOUBLED_N_DOT_L`). The
 //!   polynomial algorithm took ~39;
+//! - repeated squaring (α = 32): the compare against the flush threshold
+//!   (masked by the gate) and 5 multiplications, the first of them
+//!   zero-masked by that compare on AVX-512 (`Lane::square_where`), the
+//!   result starting at the lowest set bit's power rather than at 1; ~19
+//!   with the rest of Phong (ninth session; 21 before). LLVM keeps seven
+//!   mask registers for the eight masks of four registers (gate and flush
+//!   each), so one register's first squaring becomes a multiply and a
+//!   zero-masked move;
 //! - accurate tier: per `f64` register (two per register of samples) ~26:
 //!   `getexp`, `getmant`, a shift and two two-register permutes (`vpermt2pd`,
 //!   each with a copy of the table register it overwrites), 7 multiply-adds
