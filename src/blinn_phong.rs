@@ -39,5 +39,6 @@ glossy_model!(
     kernel::blinn_phong_exponent,
     shade_blinn_phong,
     // The half vector does not use `N·L`: nothing to save.
-    doubled: false, kernel::n_dot_h_squared
+    doubled: false, kernel::n_dot_h_squared,
+    lobe_nonnegative: true
 );

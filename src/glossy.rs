@@ -11,14 +11,16 @@
 /// raised to (a function of the shininess `α`), its batch driver (a
 /// method of `crate::compiled::Compiled`), and whether the lobe base is
 /// cheaper from `2(N·L)` (`ShadingModel::DOUBLED_N_DOT_L`) with the
-/// function that computes it from cosines holding `2(N·L)`.
+/// function that computes it from cosines holding `2(N·L)`, and whether
+/// the lobe base is never below 0 (no clamp before `pow`).
 macro_rules! glossy_model {
     (
         $(#[$doc:meta])* $name:ident,
         $lobe_cos:path,
         $lobe_exponent:path,
         $compiled:ident,
-        doubled: $doubled:expr, $lobe_cos_doubled:path
+        doubled: $doubled:expr, $lobe_cos_doubled:path,
+        lobe_nonnegative: $lobe_nonnegative:expr
     ) => {
         $(#[$doc])*
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -133,6 +135,7 @@ macro_rules! glossy_model {
                     self.lobe_exponent(),
                     pow,
                     ambient,
+                    $lobe_nonnegative,
                 )
             }
 
@@ -157,6 +160,7 @@ macro_rules! glossy_model {
                     self.lobe_exponent(),
                     pow,
                     ambient,
+                    $lobe_nonnegative,
                 )
             }
 

@@ -234,6 +234,9 @@ pub(crate) fn lobe<L: Lane>(
 /// against 4 before (the clamp of `N·L`, a compare, two multiply-adds, one
 /// of them merge-masked), and `pow`'s own select is gone into its compare.
 ///
+/// `lobe_cos_nonnegative`: the lobe's base is never below 0 (`≥ 0`, `−0`
+/// or NaN), so `pow` may skip its clamp ([`PowFn::pow_gated_nonnegative`]).
+///
 /// Zeros: with `I_a = −0` and `k_d·i_d = k_s·i_s = −0` (coefficients of
 /// `−0`, which the constructors accept) a lit sample gives `+0` here where
 /// the scalar API's sum gives `−0`; every other result is the scalar
@@ -248,6 +251,7 @@ pub(crate) fn glossy_total<L: Lane>(
     alpha: L::Scalar,
     pow: impl PowFn<L::Scalar>,
     ambient: L,
+    lobe_cos_nonnegative: bool,
 ) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
     let lit = n_dot_l.not_le(zero);
@@ -259,6 +263,8 @@ pub(crate) fn glossy_total<L: Lane>(
     let lobe = if pow.exponent_is_zero(alpha) {
         // `x^0 = 1` would hide a NaN or infinite cosine.
         L::select(lit, lobe_power(lobe_cos.max0(), alpha, pow), zero)
+    } else if lobe_cos_nonnegative {
+        pow.pow_gated_nonnegative(lobe_cos, alpha, lit)
     } else {
         pow.pow_gated(lobe_cos, alpha, lit)
     };

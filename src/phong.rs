@@ -34,5 +34,6 @@ glossy_model!(
     kernel::r_dot_v,
     kernel::phong_exponent,
     shade_phong,
-    doubled: true, kernel::r_dot_v_doubled
+    doubled: true, kernel::r_dot_v_doubled,
+    lobe_nonnegative: false
 );

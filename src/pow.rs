@@ -182,6 +182,15 @@ pub trait PowFn<T: Real>: Copy {
         L::select(gate, self.pow(x.max0(), exponent), L::splat(T::ZERO))
     }
 
+    /// [`pow_gated`](Self::pow_gated) for a base that is never below 0
+    /// (`≥ 0`, `−0` or NaN: Blinn-Phong's `(N·H)⁺²`), which needs no clamp:
+    /// the tables give `+0` for `±0` and NaN for NaN as they are. The
+    /// default is `pow_gated`.
+    #[inline(always)]
+    fn pow_gated_nonnegative<L: Lane<Scalar = T>>(self, x: L, exponent: T, gate: L::Mask) -> L {
+        self.pow_gated(x, exponent, gate)
+    }
+
     /// `exponent == 0`, known without a compare where the strategy was
     /// chosen for a positive exponent (so that no branch splits the loop
     /// body: LLVM does not unswitch it, and a branch between a compare
@@ -330,6 +339,14 @@ impl<T: Real> PowFn<T> for FastPow<T> {
             FastSplit::Other(_) => L::select(gate, x.max0().pow_fast(exponent), L::splat(T::ZERO)),
         }
     }
+
+    #[inline(always)]
+    fn pow_gated_nonnegative<L: Lane<Scalar = T>>(self, x: L, exponent: T, gate: L::Mask) -> L {
+        match self.split() {
+            FastSplit::Table(pow) => pow.pow_gated_nonnegative(x, exponent, gate),
+            _ => self.pow_gated(x, exponent, gate),
+        }
+    }
 }
 
 /// The fast tier's repeated-squaring path alone ([`FastPow`] for an
@@ -403,6 +420,10 @@ impl<T: Real> PowFn<T> for TablePow {
     #[inline(always)]
     fn pow_gated<L: Lane<Scalar = T>>(self, x: L, exponent: T, gate: L::Mask) -> L {
         T::pow_table_lanes(x.max0(), exponent, gate)
+    }
+    #[inline(always)]
+    fn pow_gated_nonnegative<L: Lane<Scalar = T>>(self, x: L, exponent: T, gate: L::Mask) -> L {
+        T::pow_table_lanes(x, exponent, gate)
     }
 }
 
