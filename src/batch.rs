@@ -889,8 +889,8 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
             // One light for every sample and a model that wants `2(N·L)`
             // (Phong's `R·V`): `N·(2L)` saves the doubling's addition,
             // where both scalings are exact (then the bits are those of
-            // the other loop, unless a product `Nᵢ·Lᵢ` overflows past half
-            // the largest finite value or is subnormal).
+            // the other loop, unless a product or partial sum of `N·L` is
+            // subnormal or beyond half the largest finite value).
             let doubled = if M::DOUBLED_N_DOT_L && !TERMS && L::FUSES_MUL_ADD {
                 ChunkSource::<L>::uniform(&directions).and_then(|l| {
                     let two_l = l.map(|c| c + c);

@@ -88,8 +88,9 @@ pub(crate) fn r_dot_v<L: Lane>(c: Cosines<L>) -> L {
 }
 
 /// [`r_dot_v`] from cosines whose `n_dot_l` holds `2(N·L)` (computed as
-/// `N·(2L)`, the same bits while no product `Nᵢ·(2Lᵢ)` overflows or is
-/// subnormal): the doubling's addition is gone.
+/// `N·(2L)`: the same bits unless a product or partial sum of `N·L` is
+/// subnormal or beyond half the largest finite value): the doubling's
+/// addition is gone.
 #[inline(always)]
 pub(crate) fn r_dot_v_doubled<L: Lane>(doubled: Cosines<L>) -> L {
     L::mul_sub(doubled.n_dot_l, doubled.n_dot_v, doubled.l_dot_v)
@@ -229,13 +230,17 @@ pub(crate) fn lobe<L: Lane>(
 /// diffuse term is `select(lit, k_d·i_d·N·L + I_a, I_a)` instead of a
 /// clamp and a multiply-add: equal, since `k_d·i_d·(±0) + I_a = I_a` for a
 /// finite `k_d·i_d` and `I_a ≠ −0`. Counted on AVX-512, besides `pow`
-/// and the lobe cosine's clamp (which the tables keep and the repeated
-/// squaring does not need): 3 operations (a compare and two multiply-adds)
+/// and the lobe cosine's clamp (which the tables keep unless
+/// `lobe_cos_nonnegative`, and the repeated squaring does not need): 3 operations (a compare and two multiply-adds)
 /// against 4 before (the clamp of `N·L`, a compare, two multiply-adds, one
 /// of them merge-masked), and `pow`'s own select is gone into its compare.
 ///
 /// `lobe_cos_nonnegative`: the lobe's base is never below 0 (`≥ 0`, `−0`
 /// or NaN), so `pow` may skip its clamp ([`PowFn::pow_gated_nonnegative`]).
+///
+/// `n_dot_l` may hold `2(N·L)` with `kd_id` halved (the doubled loop of
+/// one uniform light, `ShadingModel::light_total_doubled_with`): the
+/// kernel reads `N·L` only through its sign and that product.
 ///
 /// Zeros: with `I_a = −0` and `k_d·i_d = k_s·i_s = −0` (coefficients of
 /// `−0`, which the constructors accept) a lit sample gives `+0` here where

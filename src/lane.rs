@@ -128,9 +128,9 @@ pub trait Lane:
         gate & self.not_lt(rhs)
     }
 
-    /// Per lane `self·self` where `mask` is set, `+0` elsewhere; the
-    /// cleared lanes are never multiplied (a tiny `self` there would make
-    /// a subnormal product, which costs a slow path). On AVX-512 one
+    /// Per lane `self·self` where `mask` is set, `+0` elsewhere; `self²`
+    /// of a cleared lane is never formed (a tiny `self` there would make a
+    /// subnormal product, which costs a slow path). On AVX-512 one
     /// zero-masked multiply, elsewhere a select and a multiply.
     #[must_use]
     #[inline(always)]

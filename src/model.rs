@@ -43,7 +43,10 @@ use crate::vector::debug_assert_unit;
 ///   gives no diffuse term and no highlight, a cosine of `−∞` clamps to
 ///   0, one of `+∞` gives `+∞` (diffuse) or NaN (the lobe), and an
 ///   overflowing `x^α` gives `+∞` or NaN (where `2(N·L)(N·V)` overflows
-///   unfused).
+///   unfused). Phong's batches with one light for every sample compute
+///   `2(N·L)` as `N·(2L)` on FMA lanes, which overflows to `+∞` already
+///   where `N·L` exceeds half the largest finite value (with `k_d = 0`
+///   the diffuse term is then NaN).
 /// - `N·L ≤ 0` (also exactly 0, and `L = −V` for Blinn-Phong): no
 ///   diffuse term and no highlight; `N·V` is not clamped.
 /// - `I_a` is not validated: a negative or infinite ambient intensity is
@@ -103,8 +106,9 @@ pub trait ShadingModel<T: Real>: Copy {
     /// other cosines as usual. Precondition: both are exact (the driver
     /// checks that `2L` is finite and that `k_d·i_d` halves exactly), so
     /// that the result has the bits of `light_total_with` unless a product
-    /// `Nᵢ·Lᵢ` overflows past half the largest finite value or is
-    /// subnormal. This default undoes the scaling; models that set
+    /// or partial sum of `N·L` is subnormal or beyond half the largest
+    /// finite value (then `N·(2L)` may round differently, or overflow
+    /// where `N·L` did not). This default undoes the scaling; models that set
     /// [`DOUBLED_N_DOT_L`](Self::DOUBLED_N_DOT_L) use the doubled cosine
     /// directly.
     #[doc(hidden)]

@@ -79,7 +79,8 @@
 //!   (masked by the gate) and 5 multiplications, the first of them
 //!   zero-masked by that compare on AVX-512 (`Lane::square_where`), the
 //!   result starting at the lowest set bit's power rather than at 1; ~19
-//!   with the rest of Phong (ninth session; 21 before). LLVM keeps seven
+//!   with the rest of Phong (ninth session; before it the flush's
+//!   zero-masked move, a multiply by 1 and `N·L`'s doubling made ~22). LLVM keeps seven
 //!   mask registers for the eight masks of four registers (gate and flush
 //!   each), so one register's first squaring becomes a multiply and a
 //!   zero-masked move;
@@ -117,8 +118,8 @@
 //!   faster when the accurate `f32` tier used them, 1.96 → 1.72 ns per
 //!   sample). The tables' short polynomials use Horner's (fewest
 //!   instructions);
-//! - integral exponents take `⌈log2 α⌉ + popcount(α) − 1` multiplications
-//!   instead (α = 32: 5): 0.30 against 0.42 ns/sample for α = 37.5 (fifth
+//! - integral exponents take `⌊log2 α⌋ + popcount(α) − 1` multiplications
+//!   instead (α = 32: 5; α = 3: 2): 0.30 against 0.42 ns/sample for α = 37.5 (fifth
 //!   session, minimum of repeated calls).
 //!
 //! `BENCHMARKS.md` has the measured table.
@@ -213,10 +214,10 @@ pub struct AccuratePow;
 
 /// The repeated-squaring path's underflow thresholds, `f32` of
 /// `2^(−126/n)·(1 + 2^−12)` for `n = 1..=128` (index `n − 1`; see
-/// [`FastPow::new`]). A table rather than libm's `exp2` per batch: that
-/// call was ~10 ns of every fast `f32` batch with an integral exponent
-/// (about 0.01 ns/sample at 1 Ki samples). The unit test recomputes each
-/// entry with libm.
+/// [`FastPow::new`]). A table rather than an `exp2` call per batch, which
+/// took ~14 ns of every fast `f32` batch with an integral exponent (a
+/// 64-sample batch at α = 32: 49.5 → 35.6 ns; about 0.01 ns/sample at
+/// 1 Ki samples). The unit test recomputes each entry with std's `exp2`.
 #[rustfmt::skip]
 const SQUARING_THRESHOLDS: [f32; 128] = [
     1.1757813e-38, 1.0844669e-19, 2.274292e-13, 3.2935266e-10, 2.5950763e-8, 4.769536e-7,
@@ -791,10 +792,9 @@ fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar, gate: L::Mask) -> L 
     // For even `n` the flush and the first squaring are one zero-masked
     // multiply on AVX-512 (`x²` of a flushed lane is never formed); the
     // products are the plain binary method's, in its order: the same bits.
-    // (Measured and left out: starting `result` at the lowest set bit's
-    // power instead of 1, with a counted loop for the trailing zeros,
-    // saves the multiply by 1 but was slower: LLVM unrolls that loop and
-    // shuffles the mask registers around its branches.)
+    // (Measured and left out: a counted `for` loop for the trailing
+    // squarings, which LLVM unrolled by four with a remainder loop,
+    // shuffling the mask registers around its branches: slower.)
     if n == 0 {
         return L::splat(<L::Scalar as Real>::ONE);
     }
@@ -1078,7 +1078,69 @@ pub(crate) fn accurate_f64<L: Lane<Scalar = f64>>(x: L, alpha: f64) -> L {
 
 #[cfg(all(test, feature = "std"))]
 mod tests {
-    use super::{ACCURATE_F64, FAST_F32, SQUARING_THRESHOLDS};
+    use super::{pow_integer, ACCURATE_F64, FAST_F32, SQUARING_THRESHOLDS};
+    use std::vec;
+
+    /// `pow_integer` gives the bits of the plain binary method (flush,
+    /// then the product from 1 over the squares of the set bits, lowest
+    /// first), for every exponent it is used with, on edge and spread
+    /// bases: the lazy start and the masked first squaring change no
+    /// result.
+    #[test]
+    fn repeated_squaring_matches_the_plain_binary_method_bitwise() {
+        fn plain(x: f32, n: u32, threshold: f32, gate: bool) -> f32 {
+            // Kept unless below the threshold: NaN is kept.
+            let below = x.partial_cmp(&threshold) == Some(core::cmp::Ordering::Less);
+            let mut square = if gate && !below { x } else { 0.0 };
+            let (mut result, mut bits) = (1.0f32, n);
+            loop {
+                if bits & 1 == 1 {
+                    result *= square;
+                }
+                bits >>= 1;
+                if bits == 0 {
+                    return result;
+                }
+                square *= square;
+            }
+        }
+        for n in 1..=128u32 {
+            let threshold = SQUARING_THRESHOLDS[n as usize - 1];
+            let mut bases = vec![
+                f32::NAN,
+                f32::INFINITY,
+                f32::NEG_INFINITY,
+                0.0,
+                -0.0,
+                -0.5,
+                1.0,
+                1.5,
+                f32::MIN_POSITIVE,
+                f32::from_bits(1),
+            ];
+            for d in 0..4u32 {
+                bases.push(f32::from_bits(threshold.to_bits() + d));
+                bases.push(f32::from_bits(threshold.to_bits() - d - 1));
+            }
+            let mut state = 0x9e37_79b9u32 ^ n;
+            for _ in 0..200 {
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                bases.push(f32::from_bits(0x3f80_0000 - (state >> 9) % 0x3f80_0000));
+            }
+            for &x in &bases {
+                for gate in [true, false] {
+                    let got = pow_integer(x, n, threshold, gate);
+                    let want = plain(x, n, threshold, gate);
+                    assert!(
+                        got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                        "{x:e}^{n} (gate {gate}): {got:e} vs {want:e}"
+                    );
+                }
+            }
+        }
+    }
 
     /// Each squaring threshold is the `f32` of its definition with `std`'s
     /// `exp2`, and does its job: the threshold to the `n` is normal (no

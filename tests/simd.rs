@@ -2229,9 +2229,11 @@ fn overflowing_scaled_powers_saturate_in_every_batch() {
 
 /// One light for every sample takes `N·(2L)` for Phong on FMA lanes
 /// (`ShadingModel::DOUBLED_N_DOT_L`); the same light given per sample
-/// takes `N·L` doubled. For unit vectors the two loops must give the same
-/// bits, on every backend and tier, also where the driver falls back
-/// (a scaled diffuse power that does not halve exactly).
+/// takes `N·L` doubled. For unit vectors without subnormal products the
+/// two loops must give the same bits, on every backend and tier, also
+/// where the driver falls back (a scaled diffuse power that does not
+/// halve exactly). A huge normal, where only `N·(2L)` overflows, shows
+/// that the doubled loop runs on the FMA backends (and only there).
 #[test]
 fn uniform_light_gives_the_bits_of_the_same_light_per_sample() {
     let count = 203;
@@ -2316,4 +2318,52 @@ fn uniform_light_gives_the_bits_of_the_same_light_per_sample() {
     }
     assert!(tested >= 2, "the scalar backend is always available");
     assert!(lit > 0, "no sample with a visible highlight");
+
+    // N·L = 0.75·f32::MAX: finite, but N·(2L) overflows to +∞.
+    let lights = [Light::with_powers(Vec3::X, 1.0, 1.0).unwrap()];
+    let uniform = BatchLights::uniform(&lights);
+    let (big, zero, one, minus_one) = ([0.75 * f32::MAX], [0.0f32], [1.0f32], [-1.0f32]);
+    let normals = Directions::Soa(SoaSlices::new(&big, &zero, &zero).unwrap());
+    let views = Directions::Soa(SoaSlices::new(&minus_one, &zero, &zero).unwrap());
+    let per_sample = Directions::Soa(SoaSlices::new(&one, &zero, &zero).unwrap());
+    let varying = BatchLights::per_sample(per_sample, 1.0, 1.0).unwrap();
+    let phong = Phong::new(0.6f32, 0.4, 37.5).unwrap();
+    for backend in Backend::ALL {
+        if !backend.is_available() {
+            continue;
+        }
+        for tier in [PowTier::Accurate, PowTier::Fast] {
+            let options = BatchOptions {
+                tier,
+                backend: Some(backend),
+            };
+            let (mut a, mut b) = ([0.0f32], [0.0f32]);
+            phong
+                .intensity_batch(0.1, &normals, &views, &uniform, &mut a, options)
+                .unwrap();
+            phong
+                .intensity_batch(0.1, &normals, &views, &varying, &mut b, options)
+                .unwrap();
+            assert!(
+                b[0].is_finite(),
+                "{backend} {tier:?}: per-sample light gave {}",
+                b[0]
+            );
+            let fuses = matches!(backend, Backend::Avx2Fma | Backend::Avx512);
+            if fuses {
+                assert_eq!(
+                    a[0],
+                    f32::INFINITY,
+                    "{backend} {tier:?}: doubled loop not taken"
+                );
+            } else {
+                assert!(
+                    same_bits_f32(a[0], b[0]),
+                    "{backend} {tier:?}: {} vs {}",
+                    a[0],
+                    b[0]
+                );
+            }
+        }
+    }
 }
