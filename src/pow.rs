@@ -785,6 +785,9 @@ fn pow_poly<L: Lane, const NL: usize, const NE: usize>(
 /// subnormal. Negative bases are below the threshold too: `max(x, 0)^n`.
 #[inline(always)]
 fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar, gate: L::Mask) -> L {
+    if n == 0 {
+        return L::splat(<L::Scalar as Real>::ONE);
+    }
     let zero = L::splat(<L::Scalar as Real>::ZERO);
     // NaN passes the compare and stays NaN; +∞ stays +∞. One masked
     // compare on AVX-512 with the gate.
@@ -795,9 +798,6 @@ fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar, gate: L::Mask) -> L 
     // (Measured and left out: a counted `for` loop for the trailing
     // squarings, which LLVM unrolled by four with a remainder loop,
     // shuffling the mask registers around its branches: slower.)
-    if n == 0 {
-        return L::splat(<L::Scalar as Real>::ONE);
-    }
     let (mut square, mut bits) = if n & 1 == 0 {
         (x.square_where(kept), n >> 1)
     } else {

@@ -2127,6 +2127,15 @@ fn reference_formulas_match_the_vector_definitions() {
     assert!((norm(blinn(8.0, false)) - 2.0 / pi).abs() < 1e-15);
 }
 
+/// The components of `d` as three arrays (structure of arrays).
+fn soa3(d: &[Vec3]) -> [Vec<f32>; 3] {
+    [
+        d.iter().map(|d| d.x).collect(),
+        d.iter().map(|d| d.y).collect(),
+        d.iter().map(|d| d.z).collect(),
+    ]
+}
+
 /// Powers whose products with the coefficients overflow (`k_s·i_s =
 /// 1.2e39`) saturate at `f32::MAX` in the scalar API and in every batch:
 /// the glossy batch kernel multiplies `k_s·i_s` by its gated-off lobe, so an
@@ -2150,14 +2159,7 @@ fn overflowing_scaled_powers_saturate_in_every_batch() {
         n.push(Vec3::new(r * phi.cos(), r * phi.sin(), z).normalize());
         v.push(Vec3::new(0.2 * phi.sin(), 0.1, 1.0).normalize());
     }
-    let soa = |d: &[Vec3]| -> [Vec<f32>; 3] {
-        [
-            d.iter().map(|d| d.x).collect(),
-            d.iter().map(|d| d.y).collect(),
-            d.iter().map(|d| d.z).collect(),
-        ]
-    };
-    let ([nx, ny, nz], [vx, vy, vz]) = (soa(&n), soa(&v));
+    let ([nx, ny, nz], [vx, vy, vz]) = (soa3(&n), soa3(&v));
     let normals = Directions::Soa(SoaSlices::new(&nx, &ny, &nz).unwrap());
     let views = Directions::Soa(SoaSlices::new(&vx, &vy, &vz).unwrap());
     let phong = Phong::new(huge, huge, 37.5).unwrap();
@@ -2252,15 +2254,8 @@ fn uniform_light_gives_the_bits_of_the_same_light_per_sample() {
             r
         });
     }
-    let soa = |d: &[Vec3]| -> [Vec<f32>; 3] {
-        [
-            d.iter().map(|d| d.x).collect(),
-            d.iter().map(|d| d.y).collect(),
-            d.iter().map(|d| d.z).collect(),
-        ]
-    };
-    let ([nx, ny, nz], [vx, vy, vz]) = (soa(&n), soa(&v));
-    let ls = soa(&vec![l; count]);
+    let ([nx, ny, nz], [vx, vy, vz]) = (soa3(&n), soa3(&v));
+    let ls = soa3(&vec![l; count]);
     let normals = Directions::Soa(SoaSlices::new(&nx, &ny, &nz).unwrap());
     let views = Directions::Soa(SoaSlices::new(&vx, &vy, &vz).unwrap());
     let per_sample = Directions::Soa(SoaSlices::new(&ls[0], &ls[1], &ls[2]).unwrap());
