@@ -1026,12 +1026,25 @@ fn shade_into<L, M, P, const TERMS: bool>(
     let outputs = if TERMS { 2 } else { 1 };
     let stream = core::mem::size_of_val(first) * outputs > STREAM_BYTES;
     let body = len - len % L::LANES;
-    let done = !stream
-        && body > 0
-        && shade_in_place::<L, M, P, TERMS>(
-            model, ambient, pow, normals, view, lights, first, second, body,
-        );
-    let start = if done { body } else { 0 };
+    macro_rules! shade_range {
+        ($samples:expr) => {
+            shade_in_place::<L, M, P, TERMS>(
+                model, ambient, pow, normals, view, lights, first, second, $samples,
+            )
+        };
+    }
+    let done = !stream && body > 0 && shade_range!(0..body);
+    // A partial last chunk after whole ones: the last `LANES` samples in
+    // place, overlapping some already shaded (which get the same bits
+    // again: every lane is computed from its own sample alone), instead
+    // of the block driver's padded copies (fast Phong, AVX-512: 1000
+    // samples 454 → 397 ns per call, 100 samples 142 → 78 ns).
+    let done_all = done && (body == len || shade_range!(len - L::LANES..len));
+    let start = match (done, done_all) {
+        (_, true) => len,
+        (true, false) => body,
+        (false, _) => 0,
+    };
     if start < len {
         L::run_inner(ShadeBlocks::<L, M, P, TERMS> {
             model,
@@ -1077,7 +1090,7 @@ where
     }
 }
 
-/// Samples `0..end` (whole chunks) read and written in place, with no
+/// Samples `samples` (whole chunks) read and written in place, with no
 /// blocks or buffers: the common case, every per-sample input in
 /// structure-of-arrays layout. Returns `false`, having done nothing, for
 /// other layouts. Per call this is a few dozen instructions around the
@@ -1093,17 +1106,17 @@ fn shade_in_place<L, M, P, const TERMS: bool>(
     lights: &BatchLights<'_, L::Scalar>,
     first: &mut [L::Scalar],
     second: &mut [L::Scalar],
-    end: usize,
+    samples: core::ops::Range<usize>,
 ) -> bool
 where
     L: Lane,
     M: ShadingModel<L::Scalar>,
     P: PowFn<L::Scalar>,
 {
-    let Some(normals) = in_place(normals, end) else {
+    let Some(normals) = in_place(normals, samples.clone()) else {
         return false;
     };
-    let chunks = end / L::LANES;
+    let chunks = samples.len() / L::LANES;
     macro_rules! inner {
         ($view:expr, $lights:expr) => {
             L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
@@ -1114,8 +1127,12 @@ where
                 normals,
                 view: $view,
                 lights: $lights,
-                first: &mut first[..end],
-                second: if TERMS { &mut second[..end] } else { &mut [] },
+                first: &mut first[samples.clone()],
+                second: if TERMS {
+                    &mut second[samples.clone()]
+                } else {
+                    &mut []
+                },
                 stream: false,
             })
         };
@@ -1139,7 +1156,7 @@ where
                     diffuse,
                     specular,
                 } => {
-                    let Some(directions) = in_place(&directions, end) else {
+                    let Some(directions) = in_place(&directions, samples.clone()) else {
                         return false;
                     };
                     let single = ChunkLights::Single {
@@ -1155,7 +1172,7 @@ where
     match view {
         Directions::Uniform(v) => with_lights!(Broadcast(v.to_array())),
         per_sample => {
-            let Some(view) = in_place(per_sample, end) else {
+            let Some(view) = in_place(per_sample, samples.clone()) else {
                 return false;
             };
             with_lights!(view)
@@ -1164,22 +1181,27 @@ where
     true
 }
 
-/// Samples `0..end` of `directions` as component slices, if its layout
+/// Samples `samples` of `directions` as component slices, if its layout
 /// is structure of arrays.
 #[inline(always)]
-fn in_place<'b, T: Real>(directions: &Directions<'b, T>, end: usize) -> Option<Components<'b, T>> {
+fn in_place<'b, T: Real>(
+    directions: &Directions<'b, T>,
+    samples: core::ops::Range<usize>,
+) -> Option<Components<'b, T>> {
     match directions {
         Directions::Soa(s) => Some(Components {
-            x: &s.x[..end],
-            y: &s.y[..end],
-            z: &s.z[..end],
+            x: &s.x[samples.clone()],
+            y: &s.y[samples.clone()],
+            z: &s.z[samples],
         }),
         _ => None,
     }
 }
 
 /// Samples `start..` in blocks: the layouts that need transposing, the
-/// padded last chunk, and streaming batches (with their aligned head).
+/// padded last chunk of a batch shorter than one chunk (longer in-place
+/// batches overlap their last chunk instead: [`shade_into`]), and
+/// streaming batches (with their aligned head).
 /// Run through [`Lane::run_inner`] ([`ShadeBlocks`]), so compiled for the
 /// backend's target features: a plain out-of-line function would lose
 /// them, and the transposes of the array layouts ran half as fast.
@@ -1339,7 +1361,14 @@ where
     let (mut n_buf, mut v_buf, mut l_buf) = (Buffers::new(), Buffers::new(), Buffers::new());
     let mut start = 0;
     while start < len {
-        let block = block_len::<L>(borrowable, len - start);
+        let mut block = block_len::<L>(borrowable, len - start);
+        if borrowable && block < L::LANES && len >= L::LANES {
+            // A partial last chunk after whole ones: the last `LANES`
+            // samples in place, overlapping some already evaluated (the
+            // same bits again), not through the padded buffers.
+            start = len - L::LANES;
+            block = L::LANES;
+        }
         let chunks = block.div_ceil(L::LANES);
         let padded = chunks * L::LANES;
         let n = n_buf.components(normals, start, block, padded);

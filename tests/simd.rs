@@ -2362,3 +2362,129 @@ fn uniform_light_gives_the_bits_of_the_same_light_per_sample() {
         }
     }
 }
+
+/// A batch whose length is not a whole number of steps shades its last
+/// step in place over samples it has already shaded (`batch::shade_into`,
+/// `eval_brdf`); a batch of one sample goes through the padded buffers.
+/// Every sample of a longer batch must get the bits of its own one-sample
+/// batch: on every backend and tier, for totals, terms and BRDF values,
+/// with the light uniform or per sample.
+#[test]
+fn every_sample_gets_the_bits_of_its_own_one_sample_batch() {
+    let count = 203;
+    let mut rng = Rng::new(0x0ae1_a9ed);
+    let dirs = |rng: &mut Rng| -> Vec<Vec3> {
+        (0..count)
+            .map(|_| Vec3::from_array(random_unit(rng)))
+            .collect()
+    };
+    let (n, v, l) = (dirs(&mut rng), dirs(&mut rng), dirs(&mut rng));
+    let ([nx, ny, nz], [vx, vy, vz], [lx, ly, lz]) = (soa3(&n), soa3(&v), soa3(&l));
+    fn soa<'a>(x: &'a [f32], y: &'a [f32], z: &'a [f32]) -> Directions<'a, f32> {
+        Directions::Soa(SoaSlices::new(x, y, z).unwrap())
+    }
+    let one_light = [Light::with_powers(Vec3::new(0.3, 0.2, 0.9).normalize(), 1.0, 1.3).unwrap()];
+    let lambert = Lambert::new(0.7f32).unwrap();
+    let phong = Phong::new(0.6f32, 0.4, 37.5).unwrap();
+    let phong32 = Phong::new(0.6f32, 0.4, 32.0).unwrap();
+    let blinn = BlinnPhong::new(0.6f32, 0.4, 37.5).unwrap();
+    let brdf = ModifiedPhongBrdf::new(0.6f32, 0.4, 37.5).unwrap();
+    let mut tested = 0;
+    for backend in Backend::ALL {
+        if !backend.is_available() {
+            println!("backend {backend}: not supported by this CPU: skipped");
+            continue;
+        }
+        for tier in TIERS {
+            let options = BatchOptions {
+                tier,
+                backend: Some(backend),
+            };
+            // Lengths with a partial last step on every backend (steps of
+            // 4 to 64 `f32` lanes), after one and after several.
+            for len in [65, 100, 130, 203] {
+                let normals = soa(&nx[..len], &ny[..len], &nz[..len]);
+                let view = soa(&vx[..len], &vy[..len], &vz[..len]);
+                let light_dirs = soa(&lx[..len], &ly[..len], &lz[..len]);
+                let per_sample = BatchLights::per_sample(light_dirs, 1.0, 1.3).unwrap();
+                let uniform = BatchLights::uniform(&one_light);
+                let one = |i: usize| {
+                    (
+                        soa(&nx[i..=i], &ny[i..=i], &nz[i..=i]),
+                        soa(&vx[i..=i], &vy[i..=i], &vz[i..=i]),
+                        soa(&lx[i..=i], &ly[i..=i], &lz[i..=i]),
+                    )
+                };
+                let check = |what: &str, whole: &[f32], single: &dyn Fn(usize) -> f32| {
+                    for (i, &w) in whole.iter().enumerate() {
+                        let s = single(i);
+                        assert!(
+                            same_bits_f32(w, s),
+                            "{backend} {tier:?} {what} len {len} sample {i}: {w:e} ({:08x}) in the \
+                             batch, {s:e} ({:08x}) alone",
+                            w.to_bits(),
+                            s.to_bits()
+                        );
+                    }
+                };
+                macro_rules! models {
+                    ($($name:literal => $model:expr),*) => {$(
+                        for (lights_name, lights_uniform) in [("uniform light", true), ("per-sample light", false)] {
+                            let lights = if lights_uniform { uniform } else { per_sample };
+                            let mut whole = vec![0.0f32; len];
+                            $model.intensity_batch(0.1, &normals, &view, &lights, &mut whole, options).unwrap();
+                            check(&format!("{} total, {lights_name}", $name), &whole, &|i| {
+                                let (n1, v1, l1) = one(i);
+                                let lights1 = if lights_uniform {
+                                    BatchLights::uniform(&one_light)
+                                } else {
+                                    BatchLights::per_sample(l1, 1.0, 1.3).unwrap()
+                                };
+                                let mut out = [0.0f32];
+                                $model.intensity_batch(0.1, &n1, &v1, &lights1, &mut out, options).unwrap();
+                                out[0]
+                            });
+                            let (mut diffuse, mut specular) = (vec![0.0f32; len], vec![0.0f32; len]);
+                            $model
+                                .terms_batch(&normals, &view, &lights, &mut diffuse, &mut specular, options)
+                                .unwrap();
+                            for (term, values) in [(0, &diffuse), (1, &specular)] {
+                                check(&format!("{} term {term}, {lights_name}", $name), values, &|i| {
+                                    let (n1, v1, l1) = one(i);
+                                    let lights1 = if lights_uniform {
+                                        BatchLights::uniform(&one_light)
+                                    } else {
+                                        BatchLights::per_sample(l1, 1.0, 1.3).unwrap()
+                                    };
+                                    let (mut d, mut s) = ([0.0f32], [0.0f32]);
+                                    $model.terms_batch(&n1, &v1, &lights1, &mut d, &mut s, options).unwrap();
+                                    [d[0], s[0]][term]
+                                });
+                            }
+                        }
+                    )*};
+                }
+                models!("Lambert" => lambert, "Phong" => phong, "Phong α = 32" => phong32, "Blinn-Phong" => blinn);
+                let mut whole = vec![0.0f32; len];
+                brdf.eval_batch(
+                    &normals,
+                    &light_dirs,
+                    &view,
+                    CosineFactor::Included,
+                    &mut whole,
+                    options,
+                )
+                .unwrap();
+                check("modified Phong BRDF·cos", &whole, &|i| {
+                    let (n1, v1, l1) = one(i);
+                    let mut out = [0.0f32];
+                    brdf.eval_batch(&n1, &l1, &v1, CosineFactor::Included, &mut out, options)
+                        .unwrap();
+                    out[0]
+                });
+            }
+            tested += 1;
+        }
+    }
+    assert!(tested >= 2, "the scalar backend is always available");
+}
