@@ -520,10 +520,12 @@ pub(crate) fn run_brdf<B: Brdf<T>, T: Real>(
 // batch is not streamed), all whole chunks run in one call of the inner
 // loop, straight on the caller's slices. Otherwise the batch is cut into
 // blocks of at most `BLOCK` samples, whose inputs are transposed from the
-// array layouts into stack buffers. The last samples (fewer than a chunk)
-// are padded with `+z` (a unit vector, so padding never takes a slow path)
-// and their results go through a stack buffer, so that only the batch's own
-// samples are ever written. The inner loop is monomorphized on whether the
+// array layouts into stack buffers. After whole chunks in place, a partial
+// last chunk is the batch's last `LANES` samples, shaded in place once
+// more over samples already done (the same bits again). Otherwise the
+// last samples (fewer than a chunk) are padded with `+z` (a unit vector,
+// so padding never takes a slow path) and their results go through a
+// stack buffer, so that only the batch's own samples are ever written. The inner loop is monomorphized on whether the
 // view and light directions are uniform or per sample and on the output
 // kind, so it has no per-chunk branches.
 
@@ -753,8 +755,10 @@ impl<T: Real, const N: usize> BlockBuffer<T, N> {
 }
 
 /// Stores chunk `k`'s results: with `TERMS` diffuse and specular into
-/// `first` and `second`, otherwise the total into `first`.
+/// `first` and `second`, otherwise the total into `first`; non-temporal
+/// stores only where `stream` (the driver fences them at the end).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn put<L: Lane, const TERMS: bool>(
     first: &mut [L::Scalar],
     second: &mut [L::Scalar],
@@ -762,13 +766,25 @@ fn put<L: Lane, const TERMS: bool>(
     ambient: L,
     diffuse: L,
     specular: L,
+    stream: bool,
 ) {
     let o = k * L::LANES;
+    // A macro, not a closure: closures would not inherit the backends'
+    // target features.
+    macro_rules! store {
+        ($value:expr, $out:expr) => {
+            if stream {
+                $value.store_stream($out);
+            } else {
+                $value.store($out);
+            }
+        };
+    }
     if TERMS {
-        diffuse.store_stream(&mut first[o..o + L::LANES]);
-        specular.store_stream(&mut second[o..o + L::LANES]);
+        store!(diffuse, &mut first[o..o + L::LANES]);
+        store!(specular, &mut second[o..o + L::LANES]);
     } else {
-        (ambient + diffuse + specular).store(&mut first[o..o + L::LANES]);
+        store!(ambient + diffuse + specular, &mut first[o..o + L::LANES]);
     }
 }
 
@@ -942,7 +958,7 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                     let c = normals.chunk(k).cosines(directions.chunk(k), view.chunk(k));
                     if TERMS {
                         let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
-                        put::<L, TERMS>(first, second, k, ambient, d, s);
+                        put::<L, TERMS>(first, second, k, ambient, d, s, stream);
                     } else {
                         let total = model.light_total_with(c, ambient, diffuse, specular, pow);
                         store_total!(total, k);
@@ -962,7 +978,7 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                     diffuse = diffuse + d;
                     specular = specular + s;
                 }
-                put::<L, TERMS>(first, second, k, ambient, diffuse, specular);
+                put::<L, TERMS>(first, second, k, ambient, diffuse, specular, stream);
             }
         }
     }
@@ -1198,10 +1214,10 @@ fn in_place<'b, T: Real>(
     }
 }
 
-/// Samples `start..` in blocks: the layouts that need transposing, the
-/// padded last chunk of a batch shorter than one chunk (longer in-place
-/// batches overlap their last chunk instead: [`shade_into`]), and
-/// streaming batches (with their aligned head).
+/// Samples `start..` in blocks: the layouts that need transposing and
+/// streaming batches (with their aligned head), each with a padded last
+/// chunk, and in-place batches shorter than one chunk (longer ones
+/// overlap their last chunk instead: [`shade_into`]).
 /// Run through [`Lane::run_inner`] ([`ShadeBlocks`]), so compiled for the
 /// backend's target features: a plain out-of-line function would lose
 /// them, and the transposes of the array layouts ran half as fast.

@@ -2400,14 +2400,14 @@ fn every_sample_gets_the_bits_of_its_own_one_sample_batch() {
                 tier,
                 backend: Some(backend),
             };
-            // Lengths with a partial last step on every backend (steps of
-            // 4 to 64 `f32` lanes), after one and after several.
+            // Lengths with a partial last step on the SIMD backends (16 to
+            // 64 `f32` lanes per shading step; the scalar backend's 4 and
+            // the BRDFs' 2 divide some of them), after one and after
+            // several.
             for len in [65, 100, 130, 203] {
                 let normals = soa(&nx[..len], &ny[..len], &nz[..len]);
                 let view = soa(&vx[..len], &vy[..len], &vz[..len]);
                 let light_dirs = soa(&lx[..len], &ly[..len], &lz[..len]);
-                let per_sample = BatchLights::per_sample(light_dirs, 1.0, 1.3).unwrap();
-                let uniform = BatchLights::uniform(&one_light);
                 let one = |i: usize| {
                     (
                         soa(&nx[i..=i], &ny[i..=i], &nz[i..=i]),
@@ -2427,19 +2427,38 @@ fn every_sample_gets_the_bits_of_its_own_one_sample_batch() {
                         );
                     }
                 };
+                let two_lights = [
+                    one_light[0],
+                    Light::with_powers(Vec3::new(-0.5, 0.1, 0.8).normalize(), 0.7, 0.9).unwrap(),
+                ];
+                let uniform_view = Directions::Uniform(Vec3::new(0.1, -0.2, 0.97).normalize());
+                // The lights: one uniform, one per sample, two uniform.
+                fn lights_of<'a>(
+                    kind: usize,
+                    dirs: Directions<'a, f32>,
+                    one: &'a [Light<f32>],
+                    two: &'a [Light<f32>],
+                ) -> BatchLights<'a, f32> {
+                    match kind {
+                        0 => BatchLights::uniform(one),
+                        1 => BatchLights::per_sample(dirs, 1.0, 1.3).unwrap(),
+                        _ => BatchLights::uniform(two),
+                    }
+                }
                 macro_rules! models {
                     ($($name:literal => $model:expr),*) => {$(
-                        for (lights_name, lights_uniform) in [("uniform light", true), ("per-sample light", false)] {
-                            let lights = if lights_uniform { uniform } else { per_sample };
+                        for (kind, view_uniform) in (0..3).flat_map(|k| [(k, false), (k, true)]) {
+                            let what = format!("{} lights {kind} view uniform {view_uniform}", $name);
+                            let lights = lights_of(kind, light_dirs, &one_light, &two_lights);
+                            let view = if view_uniform { uniform_view } else { view };
+                            let one_sample = |i: usize| {
+                                let (n1, v1, l1) = one(i);
+                                (n1, if view_uniform { uniform_view } else { v1 }, lights_of(kind, l1, &one_light, &two_lights))
+                            };
                             let mut whole = vec![0.0f32; len];
                             $model.intensity_batch(0.1, &normals, &view, &lights, &mut whole, options).unwrap();
-                            check(&format!("{} total, {lights_name}", $name), &whole, &|i| {
-                                let (n1, v1, l1) = one(i);
-                                let lights1 = if lights_uniform {
-                                    BatchLights::uniform(&one_light)
-                                } else {
-                                    BatchLights::per_sample(l1, 1.0, 1.3).unwrap()
-                                };
+                            check(&format!("{what}: total"), &whole, &|i| {
+                                let (n1, v1, lights1) = one_sample(i);
                                 let mut out = [0.0f32];
                                 $model.intensity_batch(0.1, &n1, &v1, &lights1, &mut out, options).unwrap();
                                 out[0]
@@ -2448,19 +2467,16 @@ fn every_sample_gets_the_bits_of_its_own_one_sample_batch() {
                             $model
                                 .terms_batch(&normals, &view, &lights, &mut diffuse, &mut specular, options)
                                 .unwrap();
-                            for (term, values) in [(0, &diffuse), (1, &specular)] {
-                                check(&format!("{} term {term}, {lights_name}", $name), values, &|i| {
-                                    let (n1, v1, l1) = one(i);
-                                    let lights1 = if lights_uniform {
-                                        BatchLights::uniform(&one_light)
-                                    } else {
-                                        BatchLights::per_sample(l1, 1.0, 1.3).unwrap()
-                                    };
+                            let terms: Vec<[f32; 2]> = (0..len)
+                                .map(|i| {
+                                    let (n1, v1, lights1) = one_sample(i);
                                     let (mut d, mut s) = ([0.0f32], [0.0f32]);
                                     $model.terms_batch(&n1, &v1, &lights1, &mut d, &mut s, options).unwrap();
-                                    [d[0], s[0]][term]
-                                });
-                            }
+                                    [d[0], s[0]]
+                                })
+                                .collect();
+                            check(&format!("{what}: diffuse term"), &diffuse, &|i| terms[i][0]);
+                            check(&format!("{what}: specular term"), &specular, &|i| terms[i][1]);
                         }
                     )*};
                 }
