@@ -525,9 +525,10 @@ pub(crate) fn run_brdf<B: Brdf<T>, T: Real>(
 // more over samples already done (the same bits again). Otherwise the
 // last samples (fewer than a chunk) are padded with `+z` (a unit vector,
 // so padding never takes a slow path) and their results go through a
-// stack buffer, so that only the batch's own samples are ever written. The inner loop is monomorphized on whether the
-// view and light directions are uniform or per sample and on the output
-// kind, so it has no per-chunk branches.
+// stack buffer, so that only the batch's own samples are ever written.
+// The inner loop is monomorphized on whether the view and light
+// directions are uniform or per sample and on the output kind, so it has
+// no per-chunk branches.
 
 /// Output bytes beyond which a batch streams (non-temporal stores and
 /// prefetching): past the L2 caches of the machines this was tuned on.
@@ -769,22 +770,25 @@ fn put<L: Lane, const TERMS: bool>(
     stream: bool,
 ) {
     let o = k * L::LANES;
-    // A macro, not a closure: closures would not inherit the backends'
-    // target features.
-    macro_rules! store {
-        ($value:expr, $out:expr) => {
-            if stream {
-                $value.store_stream($out);
-            } else {
-                $value.store($out);
-            }
-        };
-    }
     if TERMS {
-        store!(diffuse, &mut first[o..o + L::LANES]);
-        store!(specular, &mut second[o..o + L::LANES]);
+        store_chunk(diffuse, &mut first[o..o + L::LANES], stream);
+        store_chunk(specular, &mut second[o..o + L::LANES], stream);
     } else {
-        store!(ambient + diffuse + specular, &mut first[o..o + L::LANES]);
+        store_chunk(
+            ambient + diffuse + specular,
+            &mut first[o..o + L::LANES],
+            stream,
+        );
+    }
+}
+
+/// Stores one chunk, non-temporally where `stream`.
+#[inline(always)]
+fn store_chunk<L: Lane>(value: L, out: &mut [L::Scalar], stream: bool) {
+    if stream {
+        value.store_stream(out);
+    } else {
+        value.store(out);
     }
 }
 
@@ -889,19 +893,6 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
             } else {
                 None
             };
-            // Chunk `k`'s total, streamed past the caches. A macro, not a
-            // closure: closures would not inherit the backends' target
-            // features.
-            macro_rules! store_total {
-                ($total:expr, $k:expr) => {{
-                    let out = &mut first[$k * L::LANES..($k + 1) * L::LANES];
-                    if stream {
-                        $total.store_stream(out);
-                    } else {
-                        $total.store(out);
-                    }
-                }};
-            }
             // One light for every sample and a model that wants `2(N·L)`
             // (Phong's `R·V`): `N·(2L)` saves the doubling's addition,
             // where both scalings are exact (then the bits are those of
@@ -926,7 +917,7 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                         ChunkSource::<L>::prefetch(&normals, k + AHEAD);
                     }
                     let total = kernel::diffuse_total_prescaled(normals.chunk(k), scaled, ambient);
-                    store_total!(total, k);
+                    store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
                 }
             } else if let Some((l, two_l, half_d)) = doubled {
                 let l = SoaVec3::new(L::splat(l[0]), L::splat(l[1]), L::splat(l[2]));
@@ -945,7 +936,7 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                     };
                     let total =
                         model.light_total_doubled_with(c, ambient, half_diffuse, specular, pow);
-                    store_total!(total, k);
+                    store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
                 }
             } else {
                 let (diffuse, specular) = (L::splat(d), L::splat(s));
@@ -961,7 +952,7 @@ fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
                         put::<L, TERMS>(first, second, k, ambient, d, s, stream);
                     } else {
                         let total = model.light_total_with(c, ambient, diffuse, specular, pow);
-                        store_total!(total, k);
+                        store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
                     }
                 }
             }
@@ -1056,10 +1047,12 @@ fn shade_into<L, M, P, const TERMS: bool>(
     // of the block driver's padded copies (fast Phong, AVX-512: 1000
     // samples 454 → 397 ns per call, 100 samples 142 → 78 ns).
     let done_all = done && (body == len || shade_range!(len - L::LANES..len));
-    let start = match (done, done_all) {
-        (_, true) => len,
-        (true, false) => body,
-        (false, _) => 0,
+    let start = if done_all {
+        len
+    } else if done {
+        body
+    } else {
+        0
     };
     if start < len {
         L::run_inner(ShadeBlocks::<L, M, P, TERMS> {
