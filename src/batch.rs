@@ -440,7 +440,8 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
     fn run<L: Lane<Scalar = T>>(self) {
         // Several registers per step, so that their `pow` chains interleave
         // (see "What costs the time" in the `pow` module): four, except in
-        // the accurate `f64` tier (two: `Compiled::AccurateStep`).
+        // the accurate `f64` tier and the fast tier's repeated squaring
+        // (two: `Compiled::AccurateStep`, `shade_fast_split`).
         match self.tier {
             PowTier::Accurate => shade::<T::AccurateStep<L>, M, _>(self, AccuratePow),
             PowTier::Fast => T::shade_fast::<L, M>(self),
@@ -459,7 +460,15 @@ pub(crate) fn shade_fast_split<L: Lane, M: ShadingModel<L::Scalar>>(
         return shade::<Pair<Pair<L>>, M, _>(job, FastPow::new(job.model.lobe_exponent()));
     }
     match FastPow::new(job.model.lobe_exponent()).split() {
-        FastSplit::Squaring(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
+        // Two registers per step, not four: the squarings are short chains
+        // of one multiply each, and with four LLVM spilled the masks (gate
+        // and flush per register, eight for seven mask registers) and
+        // shuffled them around the exponent's branches. Measured (1 Ki,
+        // AVX-512, minimum of repeated calls, with `pow_integer`'s
+        // straight-line squarings): α = 32 0.255 → 0.246 ns/sample,
+        // α = 37 0.300 → 0.286, α = 128 0.288 → 0.256; the tables keep
+        // four (two: 0.371 → 0.388 at α = 37.5).
+        FastSplit::Squaring(pow) => shade::<Pair<L>, M, _>(job, pow),
         FastSplit::Table(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
         FastSplit::Other(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
     }

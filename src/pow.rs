@@ -80,10 +80,11 @@
 //!   zero-masked by that compare on AVX-512 (`Lane::square_where`), the
 //!   result starting at the lowest set bit's power rather than at 1; ~19
 //!   with the rest of Phong (ninth session; before it the flush's
-//!   zero-masked move, a multiply by 1 and `N·L`'s doubling made ~22). LLVM keeps seven
-//!   mask registers for the eight masks of four registers (gate and flush
-//!   each), so one register's first squaring becomes a multiply and a
-//!   zero-masked move;
+//!   zero-masked move, a multiply by 1 and `N·L`'s doubling made ~22).
+//!   The batch runs it two registers per step (four masks: four registers
+//!   had eight masks for LLVM's seven mask registers, spilled and moved
+//!   around the exponent's branches), the squarings as straight-line code
+//!   (eleventh session: α = 32 0.255 → 0.246 ns/sample at 1 Ki);
 //! - accurate tier: per `f64` register (two per register of samples) ~26:
 //!   `getexp`, `getmant`, a shift and two two-register permutes (`vpermt2pd`,
 //!   each with a copy of the table register it overwrites), 7 multiply-adds
@@ -108,7 +109,8 @@
 //!   several registers of samples per step whose instructions interleave
 //!   op by op: four (the accurate `f32` tier widens each to two `f64`
 //!   registers inside one `map_wide`, eight in all; the accurate `f64`
-//!   tier, a `pow` call per lane, two): 1.2x–1.3x on the
+//!   tier, a `pow` call per lane, and the fast tier's repeated squaring,
+//!   short chains, two): 1.2x–1.3x on the
 //!   AVX-512 machine this was tuned on. For the accurate tier (sixth
 //!   session, minimum of repeated calls, ns/sample) four registers
 //!   0.82–0.90, two 0.96–0.98, one 1.11–1.23;
@@ -792,35 +794,58 @@ fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar, gate: L::Mask) -> L 
     // NaN passes the compare and stays NaN; +∞ stays +∞. One masked
     // compare on AVX-512 with the gate.
     let kept = x.not_lt_where(L::splat(threshold), gate);
-    // For even `n` the flush and the first squaring are one zero-masked
-    // multiply on AVX-512 (`x²` of a flushed lane is never formed); the
-    // products are the plain binary method's, in its order: the same bits.
-    // (Measured and left out: a counted `for` loop for the trailing
-    // squarings, which LLVM unrolled by four with a remainder loop,
-    // shuffling the mask registers around its branches: slower.)
-    let (mut square, mut bits) = if n & 1 == 0 {
-        (x.square_where(kept), n >> 1)
+    // `n = 2^t·m`, `m` odd: `x^(2^t)` by `t` squarings, then the plain
+    // binary method on `m` from that power: the same products in the same
+    // order as the binary method on `n`, so the same bits. For even `n` the
+    // flush and the first squaring are one zero-masked multiply on AVX-512
+    // (`x²` of a flushed lane is never formed).
+    let t = n.trailing_zeros();
+    debug_assert!(t <= 7, "the squaring path takes n ≤ 128");
+    let mut square = if t > 0 {
+        x.square_where(kept)
     } else {
-        (L::select(kept, x, zero), n)
+        L::select(kept, x, zero)
     };
-    // Up to the lowest set bit, then the result starts at that power (not
-    // at 1: LLVM cannot fold a multiply by 1 in a loop over a runtime `n`).
-    while bits & 1 == 0 {
-        square = square * square;
-        bits >>= 1;
-    }
+    // The other `t − 1` squarings as straight-line code (one jump per
+    // chunk; `n ≤ 128`, so `t ≤ 7`), and `m`'s at most six bits by a loop
+    // of constant trip count, which LLVM unrolls into forward branches on
+    // the (per-batch) exponent: a `while` over the bits was a loop-carried
+    // chain of shifts and tests per squaring (in a hand-written AVX-512
+    // loop it cost 17% at α = 32), and a counted loop over `t` was unrolled
+    // by four with a remainder loop. With the two-register step of
+    // `batch::shade_fast_split`, 1 Ki, minimum of repeated calls:
+    // α = 32 0.255 → 0.246 ns/sample, α = 10 0.256 → 0.236, α = 100
+    // 0.298 → 0.278.
+    square = match t {
+        0 | 1 => square,
+        2 => squared_times::<L, 1>(square),
+        3 => squared_times::<L, 2>(square),
+        4 => squared_times::<L, 3>(square),
+        5 => squared_times::<L, 4>(square),
+        6 => squared_times::<L, 5>(square),
+        _ => squared_times::<L, 6>(square),
+    };
     let mut result = square;
-    loop {
-        bits >>= 1;
-        if bits == 0 {
+    let odd = n >> t;
+    for bit in 1..7 {
+        if odd >> bit == 0 {
             break;
         }
         square = square * square;
-        if bits & 1 == 1 {
+        if (odd >> bit) & 1 == 1 {
             result = result * square;
         }
     }
     result
+}
+
+/// `x^(2^K)` by `K` squarings, straight-line code (`K` is a constant).
+#[inline(always)]
+fn squared_times<L: Lane, const K: u32>(mut x: L) -> L {
+    for _ in 0..K {
+        x = x * x;
+    }
+    x
 }
 
 /// Fast tier, `f32` lanes. See the [module docs](self).
