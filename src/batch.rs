@@ -80,7 +80,7 @@ use crate::kernel::{self, Cosines};
 use crate::lane::{InnerLoop, Lane, Pair};
 use crate::light::Light;
 use crate::model::ShadingModel;
-use crate::pow::{AccuratePow, FastPow, FastSplit, PowFn, PowTier};
+use crate::pow::{AccuratePow, AccurateTablePow, FastPow, FastSplit, PowFn, PowTier};
 use crate::real::Real;
 use crate::simd::{Backend, Job};
 use crate::soa::SoaVec3;
@@ -438,15 +438,47 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
     type Output = ();
     #[inline(always)]
     fn run<L: Lane<Scalar = T>>(self) {
+        // No lobe, no `pow`: one loop for both tiers (they give the same
+        // bits), not one per tier and `pow` path.
+        if M::DIFFUSE_ONLY {
+            return shade::<Pair<Pair<L>>, M, _>(self, AccuratePow);
+        }
         // Several registers per step, so that their `pow` chains interleave
         // (see "What costs the time" in the `pow` module): four, except in
         // the accurate `f64` tier and the fast tier's repeated squaring
-        // (two: `Compiled::AccurateStep`, `shade_fast_split`).
+        // (two: `shade_accurate_whole`, `shade_fast_split`).
         match self.tier {
-            PowTier::Accurate => shade::<T::AccurateStep<L>, M, _>(self, AccuratePow),
+            PowTier::Accurate => T::shade_accurate::<L, M>(self),
             PowTier::Fast => T::shade_fast::<L, M>(self),
         }
     }
+}
+
+/// An accurate-tier `f32` shading job, the `pow` path chosen once per
+/// batch: the tables' exponents (`0 < α ≤ 2^32`, [`AccurateTablePow`]) in a
+/// loop with no checks of the exponent, the others (`0`, a custom model's
+/// NaN, beyond `2^32`) in [`AccuratePow`]'s, which checks it per call
+/// (three branches in the loop, which LLVM does not unswitch). Measured
+/// with only this changed (1 Ki, AVX-512, minimum of repeated calls):
+/// Phong α = 37.5 0.92 → 0.86 ns/sample, Blinn-Phong 1.00 → 0.99 (with
+/// [`AccurateTablePow`]'s unclamped `pow_gated_nonnegative`; 1.03 without).
+#[inline(always)]
+pub(crate) fn shade_accurate_split<L: Lane<Scalar = f32>, M: ShadingModel<f32>>(
+    job: &mut ShadeJob<'_, M, f32>,
+) {
+    if AccurateTablePow::takes(job.model.lobe_exponent()) {
+        shade::<Pair<Pair<L>>, M, _>(job, AccurateTablePow)
+    } else {
+        shade::<Pair<Pair<L>>, M, _>(job, AccuratePow)
+    }
+}
+
+/// An accurate-tier `f64` shading job: one path (`pow` lane by lane).
+#[inline(always)]
+pub(crate) fn shade_accurate_whole<L: Lane<Scalar = f64>, M: ShadingModel<f64>>(
+    job: &mut ShadeJob<'_, M, f64>,
+) {
+    shade::<Pair<L>, M, _>(job, AccuratePow)
 }
 
 /// A fast-tier shading job, the `pow` path chosen once per batch: one loop
@@ -455,10 +487,6 @@ impl<M: ShadingModel<T>, T: Real> Job<T> for &mut ShadeJob<'_, M, T> {
 pub(crate) fn shade_fast_split<L: Lane, M: ShadingModel<L::Scalar>>(
     job: &mut ShadeJob<'_, M, L::Scalar>,
 ) {
-    if M::DIFFUSE_ONLY {
-        // No lobe, no `pow`: one loop, not three identical ones.
-        return shade::<Pair<Pair<L>>, M, _>(job, FastPow::new(job.model.lobe_exponent()));
-    }
     match FastPow::new(job.model.lobe_exponent()).split() {
         // Two registers per step, not four: the squarings are short chains
         // of one multiply each, and with four LLVM spilled the masks (gate
@@ -470,7 +498,10 @@ pub(crate) fn shade_fast_split<L: Lane, M: ShadingModel<L::Scalar>>(
         // four (two: 0.371 → 0.388 at α = 37.5).
         FastSplit::Squaring(pow) => shade::<Pair<L>, M, _>(job, pow),
         FastSplit::Table(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
-        FastSplit::Other(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
+        // `α = 0` (or a custom model's NaN): `x^0 = 1` exactly in both
+        // tiers, so the accurate tier's loop (the same lanes for `f32`),
+        // not a loop of its own.
+        FastSplit::Other(_) => shade::<Pair<Pair<L>>, M, _>(job, AccuratePow),
     }
 }
 
@@ -579,8 +610,11 @@ trait ChunkSource<L: Lane>: Copy {
     fn cut(self, len: usize) -> Self;
     /// Prefetches chunk `k` (which may lie past the end).
     fn prefetch(&self, k: usize);
-    /// The direction, if it is the same for every sample (known per type,
-    /// so the test folds away).
+    /// Whether the direction is the same for every sample: a constant, so
+    /// that loops only a uniform direction takes are not compiled for the
+    /// others.
+    const UNIFORM: bool = false;
+    /// The direction, if it is the same for every sample.
     #[inline(always)]
     fn uniform(&self) -> Option<[L::Scalar; 3]> {
         None
@@ -595,6 +629,7 @@ trait ChunkSource<L: Lane>: Copy {
 struct Broadcast<T>([T; 3]);
 
 impl<L: Lane> ChunkSource<L> for Broadcast<L::Scalar> {
+    const UNIFORM: bool = true;
     #[inline(always)]
     fn chunk(&self, _k: usize) -> SoaVec3<L> {
         let [x, y, z] = self.0;
@@ -801,189 +836,234 @@ fn store_chunk<L: Lane>(value: L, out: &mut [L::Scalar], stream: bool) {
     }
 }
 
-/// The lights as the inner loop sees them: one light (directions uniform
-/// or per sample), or several uniform ones.
+/// One light for every sample of a block: its directions (the same for
+/// every sample, [`Broadcast`], or per sample, [`Components`]) and its
+/// powers. The inner loop's other kind of lights is several uniform ones,
+/// a `&[Light<T>]`: two types, not an enum, so that each loop is compiled
+/// only where it runs (the several-lights loop once per view kind, not
+/// again for per-sample light directions, which never come several).
 #[derive(Clone, Copy)]
-enum ChunkLights<'l, T: Real, S> {
-    Single {
-        directions: S,
-        diffuse: T,
-        specular: T,
-    },
-    Many(&'l [Light<T>]),
+struct OneLight<T, S> {
+    directions: S,
+    diffuse: T,
+    specular: T,
 }
 
-/// [`shade_chunks`]'s arguments, run through [`Lane::run_inner`].
-struct ShadeChunks<'a, 'o, L: Lane, M, P, V, S, const TERMS: bool> {
+/// The inner loop's arguments, run through [`Lane::run_inner`]; `G` is the
+/// lights ([`OneLight`] or several, `&[Light<T>]`).
+struct ShadeChunks<'a, 'o, L: Lane, M, P, V, G, const TERMS: bool> {
     model: &'a M,
     pow: P,
     ambient: L::Scalar,
     chunks: usize,
     normals: Components<'a, L::Scalar>,
     view: V,
-    lights: ChunkLights<'a, L::Scalar, S>,
+    lights: G,
     first: &'o mut [L::Scalar],
     second: &'o mut [L::Scalar],
     stream: bool,
 }
 
-impl<L, M, P, V, S, const TERMS: bool> InnerLoop for ShadeChunks<'_, '_, L, M, P, V, S, TERMS>
+impl<L, M, P, V, G, const TERMS: bool> InnerLoop for ShadeChunks<'_, '_, L, M, P, V, G, TERMS>
 where
     L: Lane,
     M: ShadingModel<L::Scalar>,
     P: PowFn<L::Scalar>,
     V: ChunkSource<L>,
-    S: ChunkSource<L>,
+    G: BlockLights<L>,
 {
     #[inline(always)]
     fn run(self) {
-        shade_chunks::<L, M, P, V, S, TERMS>(
-            self.model,
-            self.pow,
-            self.ambient,
-            self.chunks,
-            self.normals,
-            self.view,
-            self.lights,
-            self.first,
-            self.second,
-            self.stream,
-        );
+        shade_chunks(self);
     }
 }
 
+/// One block's inputs and outputs as the loops use them: every slice cut
+/// to `chunks·LANES` (with the length known, the compiler drops the
+/// per-chunk bounds checks) and the ambient term splat.
+struct Block<'a, 'o, L: Lane, V> {
+    chunks: usize,
+    ambient: L,
+    normals: Components<'a, L::Scalar>,
+    view: V,
+    first: &'o mut [L::Scalar],
+    second: &'o mut [L::Scalar],
+    stream: bool,
+}
+
+/// The lights of a block, each kind with its own loop over the chunks.
+trait BlockLights<L: Lane>: Sized {
+    /// Shades every chunk of `block` (`second` is written only with `TERMS`).
+    fn shade<M, P, V, const TERMS: bool>(self, model: M, pow: P, block: Block<'_, '_, L, V>)
+    where
+        M: ShadingModel<L::Scalar>,
+        P: PowFn<L::Scalar>,
+        V: ChunkSource<L>;
+}
+
+// Past the caches, the loops prefetch this many chunks ahead (1 KiB per
+// input stream with 16 `f32` lanes) and store non-temporally; a runtime
+// flag, tested in every chunk (LLVM does not unswitch a loop this large:
+// two well-predicted branches per chunk).
+const AHEAD: usize = 16;
+
 /// The inner loop over chunks `0..chunks` of one block.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn shade_chunks<L, M, P, V, S, const TERMS: bool>(
-    model: &M,
-    pow: P,
-    ambient: L::Scalar,
-    chunks: usize,
-    normals: Components<'_, L::Scalar>,
-    view: V,
-    lights: ChunkLights<'_, L::Scalar, S>,
-    first: &mut [L::Scalar],
-    second: &mut [L::Scalar],
-    stream: bool,
-) where
+fn shade_chunks<L, M, P, V, G, const TERMS: bool>(job: ShadeChunks<'_, '_, L, M, P, V, G, TERMS>)
+where
     L: Lane,
     M: ShadingModel<L::Scalar>,
     P: PowFn<L::Scalar>,
     V: ChunkSource<L>,
-    S: ChunkSource<L>,
+    G: BlockLights<L>,
 {
-    // Past the caches, the loop prefetches this many chunks ahead (1 KiB
-    // per input stream with 16 `f32` lanes) and stores non-temporally; a
-    // runtime flag, tested in every chunk (LLVM does not unswitch a loop
-    // this large: two well-predicted branches per chunk).
-    const AHEAD: usize = 16;
+    let len = job.chunks * L::LANES;
+    let block = Block {
+        chunks: job.chunks,
+        ambient: L::splat(job.ambient),
+        normals: ChunkSource::<L>::cut(job.normals, len),
+        view: job.view.cut(len),
+        first: &mut job.first[..len],
+        second: if TERMS {
+            &mut job.second[..len]
+        } else {
+            &mut []
+        },
+        stream: job.stream,
+    };
     // A copy in registers: through the reference, the model's fields were
     // reloaded (and Blinn-Phong's `α/2` recomputed) in every chunk, LLVM
     // not proving that the output stores leave them alone.
-    let model = *model;
-    let ambient = L::splat(ambient);
-    let len = chunks * L::LANES;
-    let (normals, view) = (ChunkSource::<L>::cut(normals, len), view.cut(len));
-    let first = &mut first[..len];
-    let second = if TERMS { &mut second[..len] } else { &mut [] };
-    match lights {
-        ChunkLights::Single {
-            directions,
-            diffuse,
-            specular,
-        } => {
-            let directions = directions.cut(len);
-            let (d, s) = model.scaled_powers(diffuse, specular);
-            // Only where mul_add fuses: without FMA the batches keep the
-            // scalar API's evaluation order, bit for bit.
-            let uniform = if M::DIFFUSE_ONLY && !TERMS && L::FUSES_MUL_ADD {
-                ChunkSource::<L>::uniform(&directions)
-            } else {
-                None
-            };
-            // One light for every sample and a model that wants `2(N·L)`
-            // (Phong's `R·V`): `N·(2L)` saves the doubling's addition,
-            // where both scalings are exact (then the bits are those of
-            // the other loop, unless a product or partial sum of `N·L` is
-            // subnormal or beyond half the largest finite value).
-            let doubled = if M::DOUBLED_N_DOT_L && !TERMS && L::FUSES_MUL_ADD {
-                ChunkSource::<L>::uniform(&directions).and_then(|l| {
-                    let two_l = l.map(|c| c + c);
-                    let half_d = d * <L::Scalar as Real>::HALF;
-                    (two_l.iter().all(|c| c.is_finite()) && half_d + half_d == d)
-                        .then_some((l, two_l, half_d))
-                })
-            } else {
-                None
-            };
-            if let Some([x, y, z]) = uniform {
-                // One light for every sample, no lobe: the light scaled
-                // once, four operations per chunk (`kernel::diffuse_total_prescaled`).
-                let scaled = SoaVec3::new(L::splat(d * x), L::splat(d * y), L::splat(d * z));
-                for k in 0..chunks {
-                    if stream {
-                        ChunkSource::<L>::prefetch(&normals, k + AHEAD);
-                    }
-                    let total = kernel::diffuse_total_prescaled(normals.chunk(k), scaled, ambient);
-                    store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
-                }
-            } else if let Some((l, two_l, half_d)) = doubled {
-                let l = SoaVec3::new(L::splat(l[0]), L::splat(l[1]), L::splat(l[2]));
-                let two_l =
-                    SoaVec3::new(L::splat(two_l[0]), L::splat(two_l[1]), L::splat(two_l[2]));
-                let (half_diffuse, specular) = (L::splat(half_d), L::splat(s));
-                for k in 0..chunks {
-                    if stream {
-                        ChunkSource::<L>::prefetch(&normals, k + AHEAD);
-                        view.prefetch(k + AHEAD);
-                    }
-                    let n = normals.chunk(k);
-                    let c = Cosines {
-                        n_dot_l: n.dot(two_l),
-                        ..n.cosines(l, view.chunk(k))
-                    };
-                    let total =
-                        model.light_total_doubled_with(c, ambient, half_diffuse, specular, pow);
-                    store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
-                }
-            } else {
-                let (diffuse, specular) = (L::splat(d), L::splat(s));
-                for k in 0..chunks {
-                    if stream {
-                        ChunkSource::<L>::prefetch(&normals, k + AHEAD);
-                        view.prefetch(k + AHEAD);
-                        directions.prefetch(k + AHEAD);
-                    }
-                    let c = normals.chunk(k).cosines(directions.chunk(k), view.chunk(k));
-                    if TERMS {
-                        let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
-                        put::<L, TERMS>(first, second, k, ambient, d, s, stream);
-                    } else {
-                        let total = model.light_total_with(c, ambient, diffuse, specular, pow);
-                        store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
-                    }
-                }
-            }
-        }
-        ChunkLights::Many(lights) => {
-            let zero = L::splat(<L::Scalar as Real>::ZERO);
+    job.lights
+        .shade::<M, P, V, TERMS>(*job.model, job.pow, block);
+    if job.stream {
+        L::stream_fence();
+    }
+}
+
+impl<L: Lane, S: ChunkSource<L>> BlockLights<L> for OneLight<L::Scalar, S> {
+    #[inline(always)]
+    fn shade<M, P, V, const TERMS: bool>(self, model: M, pow: P, block: Block<'_, '_, L, V>)
+    where
+        M: ShadingModel<L::Scalar>,
+        P: PowFn<L::Scalar>,
+        V: ChunkSource<L>,
+    {
+        let Block {
+            chunks,
+            ambient,
+            normals,
+            view,
+            first,
+            second,
+            stream,
+        } = block;
+        let directions = self.directions.cut(chunks * L::LANES);
+        let (d, s) = model.scaled_powers(self.diffuse, self.specular);
+        // The two special loops below exist only where constants say they
+        // can run (`S::UNIFORM` among them): rustc emits no code for them
+        // in the other instances. They need fused multiply-adds: without
+        // FMA the batches keep the scalar API's evaluation order, bit for
+        // bit.
+        let uniform = if M::DIFFUSE_ONLY && !TERMS && L::FUSES_MUL_ADD && S::UNIFORM {
+            directions.uniform()
+        } else {
+            None
+        };
+        // One light for every sample and a model that wants `2(N·L)`
+        // (Phong's `R·V`): `N·(2L)` saves the doubling's addition, where
+        // both scalings are exact (then the bits are those of the other
+        // loop, unless a product or partial sum of `N·L` is subnormal or
+        // beyond half the largest finite value).
+        let doubled = if M::DOUBLED_N_DOT_L && !TERMS && L::FUSES_MUL_ADD && S::UNIFORM {
+            directions.uniform().and_then(|l| {
+                let two_l = l.map(|c| c + c);
+                let half_d = d * <L::Scalar as Real>::HALF;
+                (two_l.iter().all(|c| c.is_finite()) && half_d + half_d == d)
+                    .then_some((l, two_l, half_d))
+            })
+        } else {
+            None
+        };
+        if let Some([x, y, z]) = uniform {
+            // One light for every sample, no lobe: the light scaled once,
+            // four operations per chunk (`kernel::diffuse_total_prescaled`).
+            let scaled = SoaVec3::new(L::splat(d * x), L::splat(d * y), L::splat(d * z));
             for k in 0..chunks {
-                let (n, v) = (normals.chunk(k), view.chunk(k));
-                let (mut diffuse, mut specular) = (zero, zero);
-                for light in lights {
-                    let c = n.cosines(SoaVec3::splat(light.direction()), v);
-                    let (d, s) = model.scaled_powers(light.diffuse(), light.specular());
-                    let (d, s) = model.light_terms_with(c, L::splat(d), L::splat(s), pow);
-                    diffuse = diffuse + d;
-                    specular = specular + s;
+                if stream {
+                    ChunkSource::<L>::prefetch(&normals, k + AHEAD);
                 }
-                put::<L, TERMS>(first, second, k, ambient, diffuse, specular, stream);
+                let total = kernel::diffuse_total_prescaled(normals.chunk(k), scaled, ambient);
+                store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
+            }
+        } else if let Some((l, two_l, half_d)) = doubled {
+            let l = SoaVec3::new(L::splat(l[0]), L::splat(l[1]), L::splat(l[2]));
+            let two_l = SoaVec3::new(L::splat(two_l[0]), L::splat(two_l[1]), L::splat(two_l[2]));
+            let (half_diffuse, specular) = (L::splat(half_d), L::splat(s));
+            for k in 0..chunks {
+                if stream {
+                    ChunkSource::<L>::prefetch(&normals, k + AHEAD);
+                    view.prefetch(k + AHEAD);
+                }
+                let n = normals.chunk(k);
+                let c = Cosines {
+                    n_dot_l: n.dot(two_l),
+                    ..n.cosines(l, view.chunk(k))
+                };
+                let total = model.light_total_doubled_with(c, ambient, half_diffuse, specular, pow);
+                store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
+            }
+        } else {
+            let (diffuse, specular) = (L::splat(d), L::splat(s));
+            for k in 0..chunks {
+                if stream {
+                    ChunkSource::<L>::prefetch(&normals, k + AHEAD);
+                    view.prefetch(k + AHEAD);
+                    directions.prefetch(k + AHEAD);
+                }
+                let c = normals.chunk(k).cosines(directions.chunk(k), view.chunk(k));
+                if TERMS {
+                    let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
+                    put::<L, TERMS>(first, second, k, ambient, d, s, stream);
+                } else {
+                    let total = model.light_total_with(c, ambient, diffuse, specular, pow);
+                    store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
+                }
             }
         }
     }
-    if stream {
-        L::stream_fence();
+}
+
+/// Several uniform lights, their terms summed per chunk.
+impl<L: Lane> BlockLights<L> for &[Light<L::Scalar>] {
+    #[inline(always)]
+    fn shade<M, P, V, const TERMS: bool>(self, model: M, pow: P, block: Block<'_, '_, L, V>)
+    where
+        M: ShadingModel<L::Scalar>,
+        P: PowFn<L::Scalar>,
+        V: ChunkSource<L>,
+    {
+        let zero = L::splat(<L::Scalar as Real>::ZERO);
+        for k in 0..block.chunks {
+            let (n, v) = (block.normals.chunk(k), block.view.chunk(k));
+            let (mut diffuse, mut specular) = (zero, zero);
+            for light in self {
+                let c = n.cosines(SoaVec3::splat(light.direction()), v);
+                let (d, s) = model.scaled_powers(light.diffuse(), light.specular());
+                let (d, s) = model.light_terms_with(c, L::splat(d), L::splat(s), pow);
+                diffuse = diffuse + d;
+                specular = specular + s;
+            }
+            put::<L, TERMS>(
+                block.first,
+                block.second,
+                k,
+                block.ambient,
+                diffuse,
+                specular,
+                block.stream,
+            );
+        }
     }
 }
 
@@ -1159,16 +1239,14 @@ where
         ($view:expr) => {
             match lights.0 {
                 LightsRepr::Uniform([light]) => {
-                    let single = ChunkLights::Single {
+                    let single = OneLight {
                         directions: Broadcast(light.direction().to_array()),
                         diffuse: light.diffuse(),
                         specular: light.specular(),
                     };
                     inner!($view, single)
                 }
-                LightsRepr::Uniform(many) => {
-                    inner!($view, ChunkLights::<_, Broadcast<L::Scalar>>::Many(many))
-                }
+                LightsRepr::Uniform(many) => inner!($view, many),
                 LightsRepr::PerSample {
                     directions,
                     diffuse,
@@ -1177,7 +1255,7 @@ where
                     let Some(directions) = in_place(&directions, samples.clone()) else {
                         return false;
                     };
-                    let single = ChunkLights::Single {
+                    let single = OneLight {
                         directions,
                         diffuse,
                         specular,
@@ -1290,8 +1368,8 @@ where
             };
             (&mut first[start..start + block], second)
         };
-        // Six monomorphizations of the inner loop: view uniform or per
-        // sample, times one uniform light, one per-sample light, or several.
+        // Six inner loops: view uniform or per sample, times one uniform
+        // light, one per-sample light, or several.
         macro_rules! inner {
             ($view:expr, $lights:expr) => {
                 L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
@@ -1314,24 +1392,21 @@ where
                 match lights.0 {
                     LightsRepr::Uniform([light]) => {
                         let directions = Broadcast(light.direction().to_array());
-                        let single = ChunkLights::Single {
+                        let single = OneLight {
                             directions,
                             diffuse: light.diffuse(),
                             specular: light.specular(),
                         };
                         inner!(view, single)
                     }
-                    LightsRepr::Uniform(many) => {
-                        let many = ChunkLights::<_, Broadcast<L::Scalar>>::Many(many);
-                        inner!(view, many)
-                    }
+                    LightsRepr::Uniform(many) => inner!(view, many),
                     LightsRepr::PerSample {
                         directions,
                         diffuse,
                         specular,
                     } => {
                         let directions = l_buf.components(&directions, start, block, padded);
-                        let single = ChunkLights::Single {
+                        let single = OneLight {
                             directions,
                             diffuse,
                             specular,

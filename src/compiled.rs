@@ -18,11 +18,12 @@
 //! `run_shade`); the driver itself is the same code.
 
 use crate::batch::{
-    run_brdf, run_shade, shade_fast_split, shade_fast_whole, BatchOptions, BrdfJob, ShadeJob,
+    run_brdf, run_shade, shade_accurate_split, shade_accurate_whole, shade_fast_split,
+    shade_fast_whole, BatchOptions, BrdfJob, ShadeJob,
 };
 use crate::brdf::{BlinnPhongBrdf, LambertBrdf, ModifiedPhongBrdf};
 use crate::error::Error;
-use crate::lane::{Lane, Pair};
+use crate::lane::Lane;
 use crate::model::ShadingModel;
 use crate::real::Real;
 use crate::sampling::{run_sample, SampleJob};
@@ -39,13 +40,17 @@ mod sealed {
     /// of [`Real`], unnameable outside the crate). Each runs its job as the
     /// generic `run_shade`, `run_brdf` or `run_sample` would.
     pub trait Compiled: Sized {
-        /// The lanes of one step of the accurate tier's shading batches on
-        /// lanes `L`: four registers for `f32` (its table `pow` in `f64`
-        /// interleaves: 0.82–0.90 against 0.96–0.98 ns/sample with two),
-        /// two for `f64`, whose accurate `pow` is a call per lane (four
-        /// not measured there: they would only lengthen the unrolled
-        /// step). A type, so that only the chosen driver is compiled.
-        type AccurateStep<L: Lane<Scalar = Self>>: Lane<Scalar = Self>;
+        /// Runs an accurate-tier shading job on lanes `L`: `f32` in four
+        /// registers per step (its table `pow` in `f64` interleaves:
+        /// 0.82–0.90 against 0.96–0.98 ns/sample with two), the tables'
+        /// exponents in a loop of their own (`batch::shade_accurate_split`);
+        /// `f64` in two, whose accurate `pow` is a call per lane
+        /// (`batch::shade_accurate_whole`; four not measured there: they
+        /// would only lengthen the unrolled step).
+        fn shade_accurate<L: Lane<Scalar = Self>, M: ShadingModel<Self>>(
+            job: &mut ShadeJob<'_, M, Self>,
+        ) where
+            Self: Real;
 
         /// Runs a fast-tier shading job on lanes `L`: `f32` matches its
         /// `pow` path once per batch (a loop per path,
@@ -111,9 +116,12 @@ pub(crate) use sealed::Compiled;
 /// `impl Compiled for $t`: every method forwards to the generic driver,
 /// which is instantiated right here.
 macro_rules! compiled_drivers {
-    ($($t:ty: $accurate_step:ident, $shade_fast:ident),*) => {$(
+    ($($t:ty: $shade_accurate:ident, $shade_fast:ident),*) => {$(
         impl Compiled for $t {
-            type AccurateStep<L: Lane<Scalar = $t>> = $accurate_step<L>;
+            #[inline(always)]
+            fn shade_accurate<L: Lane<Scalar = $t>, M: ShadingModel<$t>>(job: &mut ShadeJob<'_, M, $t>) {
+                $shade_accurate::<L, M>(job)
+            }
 
             #[inline(always)]
             fn shade_fast<L: Lane<Scalar = $t>, M: ShadingModel<$t>>(job: &mut ShadeJob<'_, M, $t>) {
@@ -160,9 +168,7 @@ macro_rules! compiled_drivers {
     )*};
 }
 
-/// Two registers (`f64`'s accurate step).
-type Pair2<L> = Pair<L>;
-/// Four registers (`f32`'s accurate step).
-type Pair4<L> = Pair<Pair<L>>;
-
-compiled_drivers!(f32: Pair4, shade_fast_split, f64: Pair2, shade_fast_whole);
+compiled_drivers!(
+    f32: shade_accurate_split, shade_fast_split,
+    f64: shade_accurate_whole, shade_fast_whole
+);

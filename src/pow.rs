@@ -966,6 +966,40 @@ pub(crate) fn accurate_f32<L: Lane<Scalar = f32>>(x: L, alpha: f32) -> L {
     })
 }
 
+/// The accurate `f32` tier's table path alone ([`AccuratePow`] for
+/// `0 < α ≤ 2^32`, the same bits), without its checks of the exponent.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug)]
+pub struct AccurateTablePow;
+
+impl AccurateTablePow {
+    /// Whether the table path takes `alpha`: `0 < α ≤ 2^32`.
+    #[inline]
+    #[must_use]
+    pub fn takes(alpha: f32) -> bool {
+        alpha > 0.0 && alpha <= ACCURATE_TABLE_MAX_EXPONENT
+    }
+}
+
+impl PowFn<f32> for AccurateTablePow {
+    #[inline(always)]
+    fn exponent_is_zero(self, _exponent: f32) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn pow<L: Lane<Scalar = f32>>(self, x: L, alpha: f32) -> L {
+        x.map_wide(&AccurateInF64 {
+            alpha: f64::from(alpha),
+        })
+    }
+    /// No clamp: the widened tables give `+0` for `±0` (through the
+    /// clamped scaling) and NaN for NaN, as the clamped base would.
+    #[inline(always)]
+    fn pow_gated_nonnegative<L: Lane<Scalar = f32>>(self, x: L, alpha: f32, gate: L::Mask) -> L {
+        L::select(gate, self.pow(x, alpha), L::splat(0.0))
+    }
+}
+
 /// The largest `α` the accurate `f32` tier's tables take: `|y| ≤ 149·α <
 /// 2^40` keeps `y + 1.5·2^48` (the sixteenths' magic sum,
 /// [`SIXTEENTHS_MAGIC_F64`]) inside `[2^48, 2^49)`, where its last four bits
