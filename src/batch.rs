@@ -989,18 +989,21 @@ impl<L: Lane, S: ChunkSource<L>> BlockLights<L> for OneLight<L::Scalar, S> {
             // One light for every sample, no lobe: the light scaled once,
             // four operations per chunk (`kernel::diffuse_total_prescaled`).
             let scaled = SoaVec3::new(L::splat(d * x), L::splat(d * y), L::splat(d * z));
-            for k in 0..chunks {
+            for (k, out) in first.chunks_exact_mut(L::LANES).enumerate() {
                 if stream {
                     ChunkSource::<L>::prefetch(&normals, k + AHEAD);
                 }
                 let total = kernel::diffuse_total_prescaled(normals.chunk(k), scaled, ambient);
-                store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
+                store_chunk(total, out, stream);
             }
         } else if let Some((l, two_l, half_d)) = doubled {
             let l = SoaVec3::new(L::splat(l[0]), L::splat(l[1]), L::splat(l[2]));
             let two_l = SoaVec3::new(L::splat(two_l[0]), L::splat(two_l[1]), L::splat(two_l[2]));
             let (half_diffuse, specular) = (L::splat(half_d), L::splat(s));
-            for k in 0..chunks {
+            // The output by `chunks_exact_mut`: indexed by `k`, its bounds
+            // were checked in every chunk (`chunks·LANES` might wrap, as
+            // far as LLVM knows).
+            for (k, out) in first.chunks_exact_mut(L::LANES).enumerate() {
                 if stream {
                     ChunkSource::<L>::prefetch(&normals, k + AHEAD);
                     view.prefetch(k + AHEAD);
@@ -1011,11 +1014,11 @@ impl<L: Lane, S: ChunkSource<L>> BlockLights<L> for OneLight<L::Scalar, S> {
                     ..n.cosines(l, view.chunk(k))
                 };
                 let total = model.light_total_doubled_with(c, ambient, half_diffuse, specular, pow);
-                store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
+                store_chunk(total, out, stream);
             }
         } else {
             let (diffuse, specular) = (L::splat(d), L::splat(s));
-            for k in 0..chunks {
+            for (k, out) in first.chunks_exact_mut(L::LANES).enumerate() {
                 if stream {
                     ChunkSource::<L>::prefetch(&normals, k + AHEAD);
                     view.prefetch(k + AHEAD);
@@ -1024,10 +1027,11 @@ impl<L: Lane, S: ChunkSource<L>> BlockLights<L> for OneLight<L::Scalar, S> {
                 let c = normals.chunk(k).cosines(directions.chunk(k), view.chunk(k));
                 if TERMS {
                     let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
-                    put::<L, TERMS>(first, second, k, ambient, d, s, stream);
+                    store_chunk(d, out, stream);
+                    store_chunk(s, &mut second[k * L::LANES..(k + 1) * L::LANES], stream);
                 } else {
                     let total = model.light_total_with(c, ambient, diffuse, specular, pow);
-                    store_chunk(total, &mut first[k * L::LANES..(k + 1) * L::LANES], stream);
+                    store_chunk(total, out, stream);
                 }
             }
         }

@@ -787,9 +787,10 @@ fn pow_poly<L: Lane, const NL: usize, const NE: usize>(
 /// subnormal. Negative bases are below the threshold too: `max(x, 0)^n`.
 #[inline(always)]
 fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar, gate: L::Mask) -> L {
-    if n == 0 {
-        return L::splat(<L::Scalar as Real>::ONE);
-    }
+    debug_assert!(
+        (1..=128).contains(&n),
+        "the squaring path takes 1 ≤ n ≤ 128"
+    );
     let zero = L::splat(<L::Scalar as Real>::ZERO);
     // NaN passes the compare and stays NaN; +∞ stays +∞. One masked
     // compare on AVX-512 with the gate.
@@ -799,31 +800,30 @@ fn pow_integer<L: Lane>(x: L, n: u32, threshold: L::Scalar, gate: L::Mask) -> L 
     // order as the binary method on `n`, so the same bits. For even `n` the
     // flush and the first squaring are one zero-masked multiply on AVX-512
     // (`x²` of a flushed lane is never formed).
-    let t = n.trailing_zeros();
-    debug_assert!(t <= 7, "the squaring path takes n ≤ 128");
-    let mut square = if t > 0 {
-        x.square_where(kept)
-    } else {
-        L::select(kept, x, zero)
-    };
-    // The other `t − 1` squarings as straight-line code (one jump per
-    // chunk; `n ≤ 128`, so `t ≤ 7`), and `m`'s at most six bits by a loop
-    // of constant trip count, which LLVM unrolls into forward branches on
-    // the (per-batch) exponent: a `while` over the bits was a loop-carried
-    // chain of shifts and tests per squaring (in a hand-written AVX-512
-    // loop it cost 17% at α = 32), and a counted loop over `t` was unrolled
-    // by four with a remainder loop. With the two-register step of
+    //
+    // The `t` squarings as straight-line code, one jump per chunk into a
+    // run of them (`t ≤ 7`; the bit above 128 keeps `t` defined without a
+    // test of `n`: with the bit of 128 instead, α = 128 measured 0.251
+    // against 0.244), and `m`'s at most six bits by a loop of constant trip
+    // count, which LLVM unrolls into forward branches on the (per-batch)
+    // exponent: a `while` over the bits was a loop-carried chain of shifts
+    // and tests per squaring (in a hand-written AVX-512 loop it cost 17% at
+    // α = 32), and a counted loop over `t` was unrolled by four with a
+    // remainder loop. With the two-register step of
     // `batch::shade_fast_split`, 1 Ki, minimum of repeated calls:
     // α = 32 0.255 → 0.246 ns/sample, α = 10 0.256 → 0.236, α = 100
-    // 0.298 → 0.278.
-    square = match t {
-        0 | 1 => square,
-        2 => squared_times::<L, 1>(square),
-        3 => squared_times::<L, 2>(square),
-        4 => squared_times::<L, 3>(square),
-        5 => squared_times::<L, 4>(square),
-        6 => squared_times::<L, 5>(square),
-        _ => squared_times::<L, 6>(square),
+    // 0.298 → 0.278. A test of `n = 0` (which the caller never passes)
+    // and of `t = 0` apart from the jump cost two more per chunk.
+    let t = (n | 1 << 8).trailing_zeros();
+    let mut square = match t {
+        0 => L::select(kept, x, zero),
+        1 => x.square_where(kept),
+        2 => squared_times::<L, 1>(x.square_where(kept)),
+        3 => squared_times::<L, 2>(x.square_where(kept)),
+        4 => squared_times::<L, 3>(x.square_where(kept)),
+        5 => squared_times::<L, 4>(x.square_where(kept)),
+        6 => squared_times::<L, 5>(x.square_where(kept)),
+        _ => squared_times::<L, 6>(x.square_where(kept)),
     };
     let mut result = square;
     let odd = n >> t;
