@@ -880,7 +880,9 @@ where
 
 /// One block's inputs and outputs as the loops use them: every slice cut
 /// to `chunks·LANES` (with the length known, the compiler drops the
-/// per-chunk bounds checks) and the ambient term splat.
+/// inputs' per-chunk bounds checks; the one-light loops walk `first` by
+/// `chunks_exact_mut`, whose checks it did not drop) and the ambient term
+/// splat.
 struct Block<'a, 'o, L: Lane, V> {
     chunks: usize,
     ambient: L,
