@@ -80,7 +80,9 @@ use crate::kernel::{self, Cosines};
 use crate::lane::{InnerLoop, Lane, Pair};
 use crate::light::Light;
 use crate::model::ShadingModel;
-use crate::pow::{AccuratePow, AccurateTablePow, FastPow, FastSplit, PowFn, PowTier};
+use crate::pow::{
+    AccuratePow, AccurateTablePow, FastPow, FastSplit, PowFn, PowTier, ScaledTablePow,
+};
 use crate::real::Real;
 use crate::simd::{Backend, Job};
 use crate::soa::SoaVec3;
@@ -302,6 +304,20 @@ impl<'a, T: Real> BatchLights<'a, T> {
 }
 
 impl<'a, T: Real> BatchLights<'a, T> {
+    /// `k_s·i_s` of the batch's light if it has one (as the one-light
+    /// loop computes it, [`ShadingModel::scaled_powers`]); `None` for no
+    /// light or several.
+    fn one_specular_power<M: ShadingModel<T>>(&self, model: &M) -> Option<T> {
+        let (diffuse, specular) = match self.0 {
+            LightsRepr::Uniform([light]) => (light.diffuse(), light.specular()),
+            LightsRepr::Uniform(_) => return None,
+            LightsRepr::PerSample {
+                diffuse, specular, ..
+            } => (diffuse, specular),
+        };
+        Some(model.scaled_powers(diffuse, specular).1)
+    }
+
     /// The lights of samples `range`, for splitting a batch. Precondition:
     /// `range` lies within the per-sample directions' length, if any.
     #[cfg_attr(not(feature = "rayon"), allow(dead_code))]
@@ -484,8 +500,8 @@ pub(crate) fn shade_accurate_whole<L: Lane<Scalar = f64>, M: ShadingModel<f64>>(
 /// A fast-tier shading job, the `pow` path chosen once per batch: one loop
 /// each for repeated squaring and the tables (`f32`; see [`FastSplit`]).
 #[inline(always)]
-pub(crate) fn shade_fast_split<L: Lane, M: ShadingModel<L::Scalar>>(
-    job: &mut ShadeJob<'_, M, L::Scalar>,
+pub(crate) fn shade_fast_split<L: Lane<Scalar = f32>, M: ShadingModel<f32>>(
+    job: &mut ShadeJob<'_, M, f32>,
 ) {
     match FastPow::new(job.model.lobe_exponent()).split() {
         // Two registers per step, not four: the squarings are short chains
@@ -497,7 +513,19 @@ pub(crate) fn shade_fast_split<L: Lane, M: ShadingModel<L::Scalar>>(
         // α = 37 0.300 → 0.286, α = 128 0.288 → 0.256; the tables keep
         // four (two: 0.371 → 0.388 at α = 37.5).
         FastSplit::Squaring(pow) => shade::<Pair<L>, M, _>(job, pow),
-        FastSplit::Table(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
+        // The tables with the factors scaled by the one light's specular
+        // power (several lights take the products in `pow_gated`'s terms,
+        // whatever the table's scale: 1 here). A power too large or too
+        // small to scale them exactly (beyond `f32::MAX/2`, or subnormal)
+        // takes the accurate tier's loop, which meets the fast tier's
+        // bound: not a loop of its own for such powers.
+        FastSplit::Table(_) => {
+            let specular = job.lights.one_specular_power(job.model).unwrap_or(1.0);
+            match ScaledTablePow::new(specular) {
+                Some(pow) => shade::<Pair<Pair<L>>, M, _>(job, pow),
+                None => shade_accurate_split::<L, M>(job),
+            }
+        }
         // `α = 0` (or a custom model's NaN): `x^0 = 1` exactly in both
         // tiers, so the accurate tier's loop (the same lanes for `f32`),
         // not a loop of its own.

@@ -265,15 +265,13 @@ pub(crate) fn glossy_total<L: Lane>(
     } else {
         diffuse_plus(n_dot_l, kd_id, ambient)
     };
-    let lobe = if pow.exponent_is_zero(alpha) {
+    if pow.exponent_is_zero(alpha) {
         // `x^0 = 1` would hide a NaN or infinite cosine.
-        L::select(lit, lobe_power(lobe_cos.max0(), alpha, pow), zero)
-    } else if lobe_cos_nonnegative {
-        pow.pow_gated_nonnegative(lobe_cos, alpha, lit)
+        let lobe = L::select(lit, lobe_power(lobe_cos.max0(), alpha, pow), zero);
+        L::mul_add(ks_is, lobe, diffuse)
     } else {
-        pow.pow_gated(lobe_cos, alpha, lit)
-    };
-    L::mul_add(ks_is, lobe, diffuse)
+        pow.gated_lobe_plus(lobe_cos, alpha, lit, lobe_cos_nonnegative, ks_is, diffuse)
+    }
 }
 
 /// A BRDF `diffuse + specular·max(cos, 0)^n` (no cosine factor), zero unless

@@ -43,7 +43,9 @@ use crate::vector::debug_assert_unit;
 ///   gives no diffuse term and no highlight, a cosine of `−∞` clamps to
 ///   0, one of `+∞` gives `+∞` (diffuse) or NaN (the lobe), and an
 ///   overflowing `x^α` gives `+∞` or NaN (where `2(N·L)(N·V)` overflows
-///   unfused). Phong's batches with one light for every sample compute
+///   unfused; the fast tier's one-light batches give the finite
+///   `k_s·i_s·x^α` where it fits, for `x^α < 2^129`: see
+///   [`pow`](crate::pow)'s domain notes). Phong's batches with one light for every sample compute
 ///   `2(N·L)` as `N·(2L)` on FMA lanes, which overflows to `+∞` already
 ///   where `N·L` exceeds half the largest finite value (with `k_d = 0`
 ///   the diffuse term is then NaN).

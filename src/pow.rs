@@ -73,8 +73,11 @@
 //!   `kernel::glossy_total`), besides 6 loads and a store: 35 in all (the
 //!   eighth session's count; 37 before the gate moved into `pow`'s
 //!   compare), 34 since one uniform light's `2(N·L)` is `N·(2L)` (ninth
-//!   session; `ShadingModel::DOUBLED_N_DOT_L`). The
-//!   polynomial algorithm took ~39;
+//!   session; `ShadingModel::DOUBLED_N_DOT_L`), 33 since one light's
+//!   specular power is multiplied into the sixteenths' table
+//!   ([`ScaledTablePow`], thirteenth session: the product of `2^(k/16)`
+//!   and `1 + f·Q(f)` merges with the lobe's multiply-add, leaving 2 for
+//!   `1 + f·Q(f)` and the permute). The polynomial algorithm took ~39;
 //! - repeated squaring (α = 32): the compare against the flush threshold
 //!   (masked by the gate) and 5 multiplications, the first of them
 //!   zero-masked by that compare on AVX-512 (`Lane::square_where`), the
@@ -136,8 +139,9 @@
 //!   flushes by the base (`x < (1 + 2^-12)·2^(−126/n)` gives `+0`), so it
 //!   also returns `+0` for the few normal results below `(1 +
 //!   2^-12)^n·2^−126 ≤ 1.04·2^−126` (absolute error < 5e-40); the fast
-//!   tier's tables flush where `n ≤ −126`, which includes the normal
-//!   results below `2^(−126+1/32) ≈ 1.022·2^−126`;
+//!   tier's tables flush where `n < −125`, which includes the normal
+//!   results below `2^(−125−1/32) ≈ 1.96·2^−126` (absolute error < 2.3e-38:
+//!   so that no intermediate is subnormal, see `pow_table`);
 //! - NaN gives NaN, a NaN exponent too; `+∞` gives `+∞`;
 //! - `α = +∞` is outside the domain: `x^∞ = 0` for `x < 1`; `1^∞` is NaN in
 //!   the fast tier's tables (`0·∞`); the models reject an infinite `α`.
@@ -147,8 +151,12 @@
 //! largest finite result and gives `+∞` beyond; the fast tier's error grows
 //! with `y` through the relative error of `log2 x` (relative ≤ 2e-5 up to
 //! `y = 127`, measured 7.0e-6 at `y ≈ 112`), and it returns `+∞` past the
-//! largest finite result (the table path from `scalef`'s overflow; the
-//! squaring from the product's). Negative `x` gives 0: the lobe clamps at 0
+//! largest finite result (the table path from the overflow of `scalef` or
+//! of its last product; the squaring from the product's). In a batch of
+//! one light the tables take the lobe's `k_s·i_s` into their last factor
+//! ([`ScaledTablePow`]), so there `k_s·i_s·x^α` is finite wherever it fits
+//! in `f32`, for `x^α` up to `2^129` (`+∞` beyond), where `x^α` alone
+//! would have overflowed from `2^128`. Negative `x` gives 0: the lobe clamps at 0
 //! before `pow`, except in the gated form ([`PowFn::pow_gated`]) of the
 //! repeated squaring, whose threshold rejects every base below it.
 
@@ -192,6 +200,30 @@ pub trait PowFn<T: Real>: Copy {
     #[inline(always)]
     fn pow_gated_nonnegative<L: Lane<Scalar = T>>(self, x: L, exponent: T, gate: L::Mask) -> L {
         self.pow_gated(x, exponent, gate)
+    }
+
+    /// A glossy lobe's term and the sum it goes into, `specular·g +
+    /// addend`, for `exponent > 0`: `g` is
+    /// [`pow_gated_nonnegative`](Self::pow_gated_nonnegative)'s power where
+    /// `nonnegative`, else [`pow_gated`](Self::pow_gated)'s. The default
+    /// is that product and sum as one multiply-add; [`ScaledTablePow`]
+    /// has `specular` in its table already.
+    #[inline(always)]
+    fn gated_lobe_plus<L: Lane<Scalar = T>>(
+        self,
+        x: L,
+        exponent: T,
+        gate: L::Mask,
+        nonnegative: bool,
+        specular: L,
+        addend: L,
+    ) -> L {
+        let power = if nonnegative {
+            self.pow_gated_nonnegative(x, exponent, gate)
+        } else {
+            self.pow_gated(x, exponent, gate)
+        };
+        L::mul_add(specular, power, addend)
     }
 
     /// `exponent == 0`, known without a compare where the strategy was
@@ -889,19 +921,38 @@ const SIXTEENTHS_MAGIC: f32 = 786_432.0;
 /// - `y = α·log2 x` is never rounded (with FMA): `n = round(16y)/16` comes from one
 ///   multiply-add with [`SIXTEENTHS_MAGIC`], `f = y − n ∈ [−1/32, 1/32]`
 ///   from another;
-/// - `2^y = 2^(n − ⌊n⌋)·(1 + f·Q(f))·2^⌊n⌋`, the first factor looked up
-///   with the low bits of the magic sum, the last by `scale_pow2_floor`;
-/// - `n ≤ −126` gives `+0`: every result below `2^−126` and the normal
-///   ones below `2^(−126 + 1/32)` (absolute error < 1.2e-38).
+/// - `2^y = 2^⌊n⌋·(1 + f·Q(f))·2^(n − ⌊n⌋)`: the first factor by
+///   `scale_pow2_floor`, the last looked up with the low bits of the magic
+///   sum, multiplied last ([`pow_table_parts`]);
+/// - `n < −125` gives `+0`: every result below `2^−126` and the normal
+///   ones below `2^(−125 − 1/32) ≈ 1.96·2^−126` (absolute error <
+///   2.3e-38), so that the product before the last factor is normal too
+///   (no subnormal intermediate, no slow path).
 ///
 /// Special values need no selects of their own: `x = ±0` has `e = −∞`, so
 /// `n = −∞` and the flush gives `+0`; NaN propagates; `x = +∞` has `n = +∞`
 /// and gives `+∞` (`f` is NaN there, but `scale_pow2_floor` of a NaN by
 /// `2^+∞` is `+∞`: AVX-512's `scalef`, which the other backends match);
-/// results past the largest `f32` overflow to `+∞` in the scaling
-/// (`1 + f·Q(f) > 0` for any `f`, so never `−∞`).
+/// results past the largest `f32` overflow to `+∞` in the scaling or the
+/// last product (`1 + f·Q(f) > 0` for any `f`, so never `−∞`).
 #[inline(always)]
 fn pow_table<L: Lane<Scalar = f32>>(x: L, alpha: f32, tables: &FastTables, gate: L::Mask) -> L {
+    let (power, sum) = pow_table_parts(x, alpha, tables, gate);
+    power * sum.lookup16::<0>(&tables.exp2_sixteenths)
+}
+
+/// [`pow_table`] but for its last factor: `(2^⌊n⌋·(1 + f·Q(f)), sum)`,
+/// the first `+0` where flushed or where `gate` is clear; the factor
+/// `2^(n − ⌊n⌋)` is looked up by `sum` (its low four bits are `n`'s
+/// sixteenths) in `exp2_sixteenths`, or in a copy multiplied by the
+/// lobe's coefficient ([`ScaledTablePow`]), which saves the product.
+#[inline(always)]
+fn pow_table_parts<L: Lane<Scalar = f32>>(
+    x: L,
+    alpha: f32,
+    tables: &FastTables,
+    gate: L::Mask,
+) -> (L, L) {
     let one = L::splat(1.0);
     let (e, m) = x.frexp();
     let (r, log2_centre) = if L::FUSES_MUL_ADD {
@@ -924,17 +975,102 @@ fn pow_table<L: Lane<Scalar = f32>>(x: L, alpha: f32, tables: &FastTables, gate:
     let sum = L::mul_add(log2_x, alpha, magic);
     let n = sum - magic;
     let f = L::mul_sub(log2_x, alpha, n);
-    let sixteenths = sum.lookup16::<0>(&tables.exp2_sixteenths);
-    let q = horner(f, &tables.exp2);
-    let result = L::mul_add(sixteenths * f, q, sixteenths).scale_pow2_floor(n);
+    let power = L::mul_add(f, horner(f, &tables.exp2), one).scale_pow2_floor(n);
     // Written so that the kept value is the "true" arm (a NaN `n` keeps
     // its NaN result): a compare (masked by `gate`) and `scalef`'s
     // zero-masking on AVX-512.
-    L::select(
-        n.not_lt_where(L::splat(-126.0 + 1.0 / 16.0), gate),
-        result,
-        L::splat(0.0),
-    )
+    let kept = n.not_lt_where(L::splat(TABLE_SMALLEST_KEPT_N), gate);
+    (L::select(kept, power, L::splat(0.0)), sum)
+}
+
+/// The smallest `n` the table path keeps: with `⌊n⌋ ≥ −125`, `2^⌊n⌋·(1 +
+/// f·Q(f)) ≥ 2^(−125−1/32)` is normal (with `−126`, `f < 0` would make it
+/// subnormal before the last factor brings the result back).
+const TABLE_SMALLEST_KEPT_N: f32 = -125.0;
+
+/// The fast tier's table path with its sixteenths' factors `2^(k/16)`
+/// multiplied, once per batch, by the specular power `k_s·i_s` of a
+/// batch's one light: [`gated_lobe_plus`](PowFn::gated_lobe_plus) then
+/// ends in one multiply-add, `2^⌊n⌋·(1 + f·Q(f))` times the looked-up
+/// `k_s·i_s·2^(k/16)` plus the addend, instead of a product with the
+/// looked-up factor and a multiply-add by `k_s·i_s` (one operation fewer
+/// per register: Phong α = 37.5, 1 Ki, AVX-512, 0.377 → 0.371 ns/sample,
+/// minimum of repeated calls). The other methods are [`TablePow`]'s.
+///
+/// Precondition of `gated_lobe_plus`: its `specular` is the power this
+/// was made for (checked in debug builds), which it ignores. The batch
+/// driver makes one per batch for one light; with several lights their
+/// terms go through [`pow_gated`](PowFn::pow_gated) and a product per
+/// light, not through `gated_lobe_plus`.
+///
+/// Error: each scaled factor is the exact product within a relative
+/// `2^-24` (see [`new`](Self::new)), in place of the rounding of the
+/// product it saves.
+#[doc(hidden)]
+#[derive(Clone, Copy, Debug)]
+pub struct ScaledTablePow {
+    /// `k_s·i_s·2^(k/16)`; entry 0 is `k_s·i_s` itself (`2^0 = 1`).
+    sixteenths: [f32; 16],
+}
+
+impl ScaledTablePow {
+    /// The strategy for the specular power `specular`, or `None` where a
+    /// scaled factor could be subnormal or overflow (so would not be the
+    /// product within `2^-24`): `|specular|` neither 0 nor in `[2^-126,
+    /// f32::MAX/2]` (NaN included). The factors are `1` to `2^(15/16) < 2`.
+    #[inline]
+    #[must_use]
+    pub fn new(specular: f32) -> Option<Self> {
+        let magnitude = specular.abs();
+        let exact = magnitude == 0.0 || (f32::MIN_POSITIVE..=f32::MAX / 2.0).contains(&magnitude);
+        exact.then(|| Self {
+            sixteenths: FAST_F32.exp2_sixteenths.map(|factor| factor * specular),
+        })
+    }
+}
+
+impl PowFn<f32> for ScaledTablePow {
+    #[inline(always)]
+    fn exponent_is_zero(self, _exponent: f32) -> bool {
+        false
+    }
+    #[inline(always)]
+    fn pow<L: Lane<Scalar = f32>>(self, x: L, exponent: f32) -> L {
+        TablePow.pow(x, exponent)
+    }
+    #[inline(always)]
+    fn pow_gated<L: Lane<Scalar = f32>>(self, x: L, exponent: f32, gate: L::Mask) -> L {
+        TablePow.pow_gated(x, exponent, gate)
+    }
+    #[inline(always)]
+    fn pow_gated_nonnegative<L: Lane<Scalar = f32>>(self, x: L, exponent: f32, gate: L::Mask) -> L {
+        TablePow.pow_gated_nonnegative(x, exponent, gate)
+    }
+    #[inline(always)]
+    fn gated_lobe_plus<L: Lane<Scalar = f32>>(
+        self,
+        x: L,
+        exponent: f32,
+        gate: L::Mask,
+        nonnegative: bool,
+        specular: L,
+        addend: L,
+    ) -> L {
+        debug_assert!(
+            {
+                let mut lanes = [0.0; 256];
+                specular.store(&mut lanes[..L::LANES]);
+                lanes[..L::LANES]
+                    .iter()
+                    .all(|s| s.to_bits() == self.sixteenths[0].to_bits())
+            },
+            "ScaledTablePow made for {} used with another specular power",
+            self.sixteenths[0]
+        );
+        let x = if nonnegative { x } else { x.max0() };
+        let (power, sum) = pow_table_parts(x, exponent, &FAST_F32, gate);
+        L::mul_add(power, sum.lookup16::<0>(&self.sixteenths), addend)
+    }
 }
 
 /// The fast `f64` tier behind [`Real::pow_table_lanes`] (`f64` has no

@@ -751,3 +751,78 @@ proptest! {
         }
     }
 }
+
+/// `pow::ScaledTablePow` (the fast tier's tables with the sixteenths'
+/// factors multiplied by one light's specular power `s`): its lobe
+/// `s·max(x, 0)^α + a` against the `f64` oracle, on scalar and `F32x16`
+/// lanes. Bound: the tier's for `x^α` (relative `1e-5` where `x^α ≥
+/// 2^-20`, absolute `1e-11` below), times `s`, plus a relative `2^-24` for
+/// the scaled factor and half an ULP of the sum. Exactly: `1^α` gives
+/// `RN(s + a)`; a gated-off lane, a base `≤ 0` and a result flushed to 0
+/// give `a`; NaN gives NaN. `new` refuses the powers it cannot scale
+/// within `2^-24` (above `f32::MAX/2`, subnormal, NaN, infinite).
+#[test]
+fn scaled_table_lobe_against_the_oracle() {
+    use shading::pow::ScaledTablePow;
+    for refused in [f32::MAX, 0.6 * f32::MAX, 1e-40, f32::NAN, f32::INFINITY] {
+        assert!(ScaledTablePow::new(refused).is_none(), "{refused:e}");
+    }
+    for taken in [0.0, -0.0, f32::MIN_POSITIVE, 0.5 * f32::MAX, 1.0] {
+        assert!(ScaledTablePow::new(taken).is_some(), "{taken:e}");
+    }
+    // In [−0.1, 1]: above 1 the tier's error grows with `y` (`shading::pow`).
+    let bases: Vec<f32> = (0..=3300)
+        .map(|i| (i as f32 / 3000.0 - 0.1).min(1.0))
+        .chain([0.0, -0.0, 1.0, f32::MIN_POSITIVE, 1e-40, 0.999_999_9])
+        .collect();
+    for alpha in [0.5f32, 1.0, 3.3, 37.5, 1000.0] {
+        for s in [0.0f32, 0.7, 1e-30, 3.0e37, 0.5 * f32::MAX] {
+            let pow = ScaledTablePow::new(s).unwrap();
+            for addend in [0.0f32, 0.25] {
+                for &x in &bases {
+                    let case = format!("s = {s:e}, α = {alpha}, a = {addend}, x = {x:e}");
+                    let got = pow.gated_lobe_plus(x, alpha, true, false, s, addend);
+                    let mut lanes = [0.0f32; 16];
+                    pow.gated_lobe_plus(
+                        F32x16::splat(x),
+                        alpha,
+                        F32x16::splat(1.0).not_le(F32x16::splat(0.0)),
+                        false,
+                        F32x16::splat(s),
+                        F32x16::splat(addend),
+                    )
+                    .store(&mut lanes);
+                    assert!(
+                        lanes.iter().all(|l| l.to_bits() == got.to_bits()),
+                        "{case}: F32x16 {lanes:?}, scalar {got:e}"
+                    );
+                    let off = pow.gated_lobe_plus(x, alpha, false, false, s, addend);
+                    assert_eq!(off.to_bits(), addend.to_bits(), "{case}: gated off");
+                    if x <= 0.0 {
+                        assert_eq!(got.to_bits(), addend.to_bits(), "{case}: base ≤ 0");
+                        continue;
+                    }
+                    if x == 1.0 {
+                        assert_eq!(got.to_bits(), (s + addend).to_bits(), "{case}: 1^α");
+                    }
+                    let power = f64::from(x).powf(f64::from(alpha));
+                    let (s64, a64) = (f64::from(s), f64::from(addend));
+                    let exact = s64 * power + a64;
+                    let allowed = if power >= 2f64.powi(-20) {
+                        1e-5 * power
+                    } else {
+                        1e-11
+                    };
+                    let bound = s64 * (allowed + 2.0 * U * power) + U * exact.abs() + 1e-45;
+                    let error = (f64::from(got) - exact).abs();
+                    assert!(error <= bound, "{case}: got {got:e}, exact {exact:e}");
+                }
+            }
+            let nan = pow.gated_lobe_plus(f32::NAN, alpha, true, false, s, 0.25);
+            assert!(
+                nan.is_nan(),
+                "s = {s:e}, α = {alpha}: NaN base gave {nan:e}"
+            );
+        }
+    }
+}

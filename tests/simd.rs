@@ -2229,6 +2229,113 @@ fn overflowing_scaled_powers_saturate_in_every_batch() {
     assert!(tested >= 2, "the scalar backend is always available");
 }
 
+/// A batch call into an output, with the given options.
+type ShadeRun<'a> = dyn Fn(&mut [f32], BatchOptions) + 'a;
+
+/// The fast tier's tables take a light's specular power `k_s·i_s` into
+/// their sixteenths' factors (`pow::ScaledTablePow`) only where each
+/// scaled factor is the product within `2^-24`: a power above
+/// `f32::MAX/2` (where a factor up to `2^(15/16)` would overflow and turn
+/// finite results into `+∞`) or a subnormal one runs the accurate tier's
+/// loop instead, whose bits the fast batch then has, on every backend,
+/// for one light given uniform or per sample. Below `f32::MAX/2` the
+/// scaled tables run: finite, and within `1e-5` relative of the accurate
+/// batch (where the total is large against the ambient term).
+#[test]
+fn specular_powers_the_tables_cannot_scale_take_the_accurate_loop() {
+    let count = 300;
+    let (mut n, mut v) = (Vec::new(), Vec::new());
+    for i in 0..count {
+        let t = i as f32 * 0.618_034 + 0.1;
+        let phi = t.fract() * core::f32::consts::TAU;
+        n.push(Vec3::new(0.3 * phi.cos(), 0.3 * phi.sin(), 1.0).normalize());
+        v.push(Vec3::new(0.2 * phi.sin(), -0.1, 1.0).normalize());
+    }
+    let direction = Vec3::new(0.1, 0.2, 1.0).normalize();
+    let ([nx, ny, nz], [vx, vy, vz]) = (soa3(&n), soa3(&v));
+    let normals = Directions::Soa(SoaSlices::new(&nx, &ny, &nz).unwrap());
+    let views = Directions::Soa(SoaSlices::new(&vx, &vy, &vz).unwrap());
+    let per_sample_l = vec![direction; count];
+    let per_sample = Directions::Aos(&per_sample_l);
+    let mut tested = 0;
+    for backend in Backend::ALL {
+        if !backend.is_available() {
+            println!("backend {backend}: not supported by this CPU: skipped");
+            continue;
+        }
+        // (k_s, i_s): above f32::MAX/2, subnormal, and one the tables take.
+        for (k_s, i_s, scaled) in [
+            (1.0, f32::MAX, false),
+            (1.0, 0.6 * f32::MAX, false),
+            (1e-30, 1e-10, false),
+            (1.0, 0.45 * f32::MAX, true),
+        ] {
+            let light = Light::with_powers(direction, 1.0, i_s).unwrap();
+            let lights = [light];
+            let uniform = BatchLights::uniform(&lights);
+            let varying = BatchLights::per_sample(per_sample, 1.0, i_s).unwrap();
+            let phong = Phong::new(0.5, k_s, 37.5).unwrap();
+            let blinn = BlinnPhong::new(0.5, k_s, 37.5).unwrap();
+            for (name, batch_lights) in [("uniform", &uniform), ("per sample", &varying)] {
+                let run = |tier, model: &ShadeRun| {
+                    let mut out = vec![0.0f32; count];
+                    model(
+                        &mut out,
+                        BatchOptions {
+                            tier,
+                            backend: Some(backend),
+                        },
+                    );
+                    out
+                };
+                let phong_run = |out: &mut [f32], options| {
+                    phong
+                        .intensity_batch(0.1, &normals, &views, batch_lights, out, options)
+                        .unwrap()
+                };
+                let blinn_run = |out: &mut [f32], options| {
+                    blinn
+                        .intensity_batch(0.1, &normals, &views, batch_lights, out, options)
+                        .unwrap()
+                };
+                let models: [(&str, &ShadeRun); 2] =
+                    [("Phong", &phong_run), ("Blinn-Phong", &blinn_run)];
+                for (model, f) in models {
+                    let fast = run(PowTier::Fast, f);
+                    let accurate = run(PowTier::Accurate, f);
+                    for i in 0..count {
+                        let case = format!(
+                            "{model} {backend} {name}, k_s·i_s = {:e}, sample {i}",
+                            k_s * i_s
+                        );
+                        assert!(accurate[i].is_finite(), "{case}: accurate {}", accurate[i]);
+                        if scaled {
+                            let (f, a) = (f64::from(fast[i]), f64::from(accurate[i]));
+                            assert!(fast[i].is_finite(), "{case}: fast {f:e}");
+                            if a > 1e30 {
+                                assert!(
+                                    (f - a).abs() <= 1e-5 * a,
+                                    "{case}: fast {f:e}, accurate {a:e}"
+                                );
+                            }
+                        } else {
+                            assert_eq!(
+                                fast[i].to_bits(),
+                                accurate[i].to_bits(),
+                                "{case}: fast {:e}, accurate {:e}",
+                                fast[i],
+                                accurate[i]
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        tested += 1;
+    }
+    assert!(tested >= 2, "the scalar backend is always available");
+}
+
 /// One light for every sample takes `N·(2L)` for Phong on FMA lanes
 /// (`ShadingModel::DOUBLED_N_DOT_L`); the same light given per sample
 /// takes `N·L` doubled. For unit vectors without subnormal products the

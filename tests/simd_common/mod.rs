@@ -693,11 +693,14 @@ impl PowModel {
     /// `f32::MAX` (the accurate tier works in `f64`, the fast tier's tables
     /// overflow in `scalef`, its repeated squaring in IEEE products), as
     /// `tests/pow.rs` pins; the older documented `+∞` from `y ≥ 127` is
-    /// still accepted in `[2^127, 2^128)` as the primary outcome.
+    /// still accepted in `[2^127, 2^128)` as the primary outcome. The fast
+    /// tier's tables in a batch of one light scale the lobe by `k_s·i_s`
+    /// before their last factor (`pow::ScaledTablePow`): `k_s·i_s·x^α` is
+    /// finite there where it fits, for `x^α` up to `2^129`.
     fn overflow(self) -> (f64, f64) {
         match self {
             Self::Accurate32 => (2f64.powi(127), 2f64.powi(128)),
-            Self::Fast32 => (2f64.powi(127), 2f64.powi(128)),
+            Self::Fast32 => (2f64.powi(127), 2f64.powi(129)),
             Self::Fast64 => (2f64.powi(1023), 2f64.powi(1023)),
             Self::Libm64 | Self::Accurate64 => (f64::INFINITY, f64::INFINITY),
         }
