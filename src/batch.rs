@@ -30,7 +30,10 @@
 //!   the computed `b` is within `e_b = 2·c⁺·e + e² + 7u·(c⁺ + e)²` of
 //!   `(c⁺)²` with `e = 4u` (the rounded sum `L + V` and the dot product
 //!   `N·(L+V)`, relative to `|L+V|`; `7u`: `|L+V|²`, the square and the
-//!   quotient); below, read `(b, e_b, α/2)` for `(c⁺, e, α)`;
+//!   quotient; `7.07u` in the fast tier, whose quotient on AVX-512 is a
+//!   refined reciprocal estimate within `1.07u`, [`Lane::div_fast`], and
+//!   whose lobe is `0` where `|L+V|² < 2^-126`); below, read
+//!   `(b, e_b, α/2)` for `(c⁺, e, α)`;
 //! - so the specular term `k_s·i_s·(c⁺)^α` is within
 //!   `k_s·i_s·(D + (c⁺ + e)^α·(ε + 3u) + τ)`, where `D` is the cosine's
 //!   error carried through `x^α`: `α·(c⁺ + e)^(α−1)·e` for `α ≥ 1`, and

@@ -129,7 +129,7 @@ macro_rules! glossy_model {
             ) -> L {
                 $crate::kernel::glossy_total(
                     c.n_dot_l,
-                    $lobe_cos(c),
+                    $lobe_cos(c, pow.fast_tier()),
                     scaled_diffuse,
                     scaled_specular,
                     self.lobe_exponent(),
@@ -154,7 +154,7 @@ macro_rules! glossy_model {
                 // product `k_d·i_d·N·L`, which the halved power keeps.
                 $crate::kernel::glossy_total(
                     doubled.n_dot_l,
-                    $lobe_cos_doubled(doubled),
+                    $lobe_cos_doubled(doubled, pow.fast_tier()),
                     half_scaled_diffuse,
                     scaled_specular,
                     self.lobe_exponent(),
@@ -176,7 +176,7 @@ macro_rules! glossy_model {
                     $crate::kernel::diffuse(c.n_dot_l, scaled_diffuse),
                     $crate::kernel::lobe(
                         c.n_dot_l,
-                        $lobe_cos(c),
+                        $lobe_cos(c, pow.fast_tier()),
                         scaled_specular,
                         self.lobe_exponent(),
                         pow,

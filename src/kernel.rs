@@ -117,16 +117,47 @@ pub(crate) fn n_dot_h<L: Lane>(c: Cosines<L>) -> L {
 /// and the quotient. Through `b^(α/2)` that is a relative error of about
 /// `α·(4u/c⁺ + 3.5u)`, against `α·9u/c⁺` for `N·H` rounded through the
 /// square root (see [`crate::batch`]'s accuracy section).
+///
+/// `fast` (the fast tier, [`PowFn::fast_tier`]): the quotient is
+/// [`Lane::div_fast`] (AVX-512: a reciprocal estimate and one Newton step,
+/// within `1.07u` instead of `0.5u`; four operations for the divider's
+/// ~9: fast Blinn-Phong, 1 Ki, minimum of repeated calls, 1.27x → 1.16x
+/// fast Phong's time), and the lobe is `0` also where `|L+V|²` is below
+/// the normal range (`L` and `V` opposite to within `2^-63`, where the
+/// estimate of `1/|L+V|²` overflows): the same one compare, on every
+/// backend, so that the tier's cases agree across them. (A fast batch
+/// that runs the accurate loop, for a specular power the tables cannot
+/// scale, divides as that loop does.)
 #[inline(always)]
-pub(crate) fn n_dot_h_squared<L: Lane>(c: Cosines<L>) -> L {
+pub(crate) fn n_dot_h_squared<L: Lane>(c: Cosines<L>, fast: bool) -> L {
     let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
     // `s·max(s, 0)`, not `max(s, 0)²`: a sum of `−∞` stays visible (NaN),
     // as the documented outcome of an infinite direction requires.
     let s = c.n_dot_half_sum;
-    let b = (s * s.max0()) / c.half_sum_len2;
-    // Kept where `!(|L+V|² ≤ 0)` (NaN too): one compare for the quotient's
-    // zero-masking on AVX-512, where `≤` would add a mask inversion.
-    L::select(c.half_sum_len2.not_le(zero), b, zero)
+    let square = s * s.max0();
+    let len2 = c.half_sum_len2;
+    // Kept where `!(|L+V|² ≤ 0)` or `!(|L+V|² < 2^-126)` (NaN too): one
+    // compare for the quotient's zero-masking on AVX-512, where `≤` would
+    // add a mask inversion.
+    if fast {
+        let smallest = L::splat(<L::Scalar as crate::Real>::MIN_POSITIVE);
+        L::select(len2.not_lt(smallest), square.div_fast(len2), zero)
+    } else {
+        L::select(len2.not_le(zero), square / len2, zero)
+    }
+}
+
+/// Phong's lobe base for the glossy models' table: [`r_dot_v`] (no
+/// tier-dependent step).
+#[inline(always)]
+pub(crate) fn r_dot_v_lobe<L: Lane>(c: Cosines<L>, _fast: bool) -> L {
+    r_dot_v(c)
+}
+
+/// [`r_dot_v_doubled`] for the glossy models' table.
+#[inline(always)]
+pub(crate) fn r_dot_v_doubled_lobe<L: Lane>(doubled: Cosines<L>, _fast: bool) -> L {
+    r_dot_v_doubled(doubled)
 }
 
 /// The exponent of Phong's lobe base `R·V`: `α` itself.

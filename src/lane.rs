@@ -159,6 +159,32 @@ pub trait Lane:
     #[must_use]
     fn sqrt(self) -> Self;
 
+    /// `self / divisor` for the fast tier: the correctly rounded quotient
+    /// by default; AVX-512's `f32` lanes take the reciprocal estimate `y`
+    /// of `rcp14` (relative error below `2^-14`, an architectural bound;
+    /// the estimate's bits are the vendor's) and one Newton step on the
+    /// quotient, `q = self·y`,
+    /// `q + y·(self − divisor·q)` (both fused), four operations instead of
+    /// a division (whose throughput is ~9 of them there).
+    ///
+    /// Error: for a normal `divisor` with `|divisor| ≤ 2^126` and a normal
+    /// quotient `q` with `|q| ≤ 2^127` (the estimated quotient must not
+    /// overflow), within `(u + 2^-28)·|q| + 2^-149/|divisor|` (`u =
+    /// 2^-24`; the second term is the subnormal rounding of the remainder
+    /// `self − divisor·q`, below `2^-36·|q|` unless `|self| < 2^-113`): the
+    /// step leaves `y`'s error squared (`< 2^-28 = u/16`) before the last
+    /// rounding, so an exactly representable quotient comes out exact
+    /// (where `|self| ≥ 2^-124`).
+    /// NaN operands give NaN. For other divisors (`±0`, subnormal, `±∞`,
+    /// beyond `2^126`) the result is unspecified (the estimate's `∞ − ∞`
+    /// or `0·∞` may give NaN where the division does not): the kernels
+    /// mask such lanes away.
+    #[inline(always)]
+    #[must_use]
+    fn div_fast(self, divisor: Self) -> Self {
+        self / divisor
+    }
+
     /// The nearest integer, ties to even, for `|self| < 2^(p−2)` (`p` the
     /// significand's bits); unspecified beyond.
     #[must_use]
@@ -609,6 +635,10 @@ impl<L: Lane> Lane for Pair<L> {
     #[inline(always)]
     fn sqrt(self) -> Self {
         Self(self.0.sqrt(), self.1.sqrt())
+    }
+    #[inline(always)]
+    fn div_fast(self, divisor: Self) -> Self {
+        Self(self.0.div_fast(divisor.0), self.1.div_fast(divisor.1))
     }
     #[inline(always)]
     fn round_int(self) -> Self {

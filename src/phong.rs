@@ -31,9 +31,9 @@ glossy_model!(
     /// # Ok::<(), shading::Error>(())
     /// ```
     Phong,
-    kernel::r_dot_v,
+    kernel::r_dot_v_lobe,
     kernel::phong_exponent,
     shade_phong,
-    doubled: true, kernel::r_dot_v_doubled,
+    doubled: true, kernel::r_dot_v_doubled_lobe,
     lobe_nonnegative: false
 );

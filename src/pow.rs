@@ -226,6 +226,14 @@ pub trait PowFn<T: Real>: Copy {
         L::mul_add(specular, power, addend)
     }
 
+    /// `true` for the fast tier's strategies: the kernels may then take
+    /// their fast-tier steps besides `pow` (Blinn-Phong's quotient,
+    /// [`Lane::div_fast`]).
+    #[inline(always)]
+    fn fast_tier(self) -> bool {
+        false
+    }
+
     /// `exponent == 0`, known without a compare where the strategy was
     /// chosen for a positive exponent (so that no branch splits the loop
     /// body: LLVM does not unswitch it, and a branch between a compare
@@ -355,6 +363,10 @@ impl<T: Real> PowFn<T> for AccuratePow {
 }
 
 impl<T: Real> PowFn<T> for FastPow<T> {
+    #[inline(always)]
+    fn fast_tier(self) -> bool {
+        true
+    }
     // The per-path strategies are the implementation; this matches on the
     // path in every call (the lanes' own `pow_fast` for the rest).
     #[inline(always)]
@@ -430,6 +442,10 @@ impl<T: Real> FastPow<T> {
 
 impl<T: Real> PowFn<T> for SquaringPow<T> {
     #[inline(always)]
+    fn fast_tier(self) -> bool {
+        true
+    }
+    #[inline(always)]
     fn exponent_is_zero(self, _exponent: T) -> bool {
         false
     }
@@ -444,6 +460,10 @@ impl<T: Real> PowFn<T> for SquaringPow<T> {
 }
 
 impl<T: Real> PowFn<T> for TablePow {
+    #[inline(always)]
+    fn fast_tier(self) -> bool {
+        true
+    }
     #[inline(always)]
     fn exponent_is_zero(self, _exponent: T) -> bool {
         false
@@ -1030,6 +1050,10 @@ impl ScaledTablePow {
 }
 
 impl PowFn<f32> for ScaledTablePow {
+    #[inline(always)]
+    fn fast_tier(self) -> bool {
+        true
+    }
     #[inline(always)]
     fn exponent_is_zero(self, _exponent: f32) -> bool {
         false

@@ -2325,7 +2325,13 @@ fn shade_family<T: TestReal, M: ShadingModel<T> + Send + Sync + 'static>(
             let len2 = dot::<T>(lr, lr);
             !len2.is_nan() && (len2 - 1.0).abs() > 1e-3
         }));
-        let expect = s.expect::<T>(&spec, terms_out, checked_light);
+        // Blinn-Phong's fast tier has its own quotient (`Lane::div_fast`):
+        // AVX-512's `f32` lanes refine a reciprocal estimate.
+        let fast = tier == PowTier::Fast;
+        let estimate = fast && T::NAME == "f32" && Backend::active() == Backend::Avx512;
+        let expect = with_fast_quotient(fast, estimate, || {
+            s.expect::<T>(&spec, terms_out, checked_light)
+        });
         t.add(column, row, expect, move || {
             s.run::<T, M>(&model, terms_out, tier)
         });

@@ -71,11 +71,16 @@ fn specular_bound(c: f64, alpha: f64, e: f64, tier: PowTier) -> f64 {
 }
 
 /// Blinn-Phong's documented bound: its base `b = (c⁺)²` is within
-/// `e_b = 2·c⁺·e + e² + 7u·(c⁺ + e)²` and raised to `α/2`, so the
+/// `e_b = 2·c⁺·e + e² + 7u·(c⁺ + e)²` (`7.07u` in the fast tier, whose
+/// quotient is within `1.07u` on AVX-512) and raised to `α/2`, so the
 /// specular bound with `(b, α/2, e_b)` in place of `(c, α, e)`.
 fn specular_bound_blinn(c: f64, alpha: f64, e: f64, tier: PowTier) -> f64 {
     let c_plus = c.max(0.0);
-    let e_b = 2.0 * c_plus * e + e * e + 7.0 * U * (c_plus + e).powi(2);
+    let roundings = match tier {
+        PowTier::Fast => 7.07,
+        _ => 7.0,
+    };
+    let e_b = 2.0 * c_plus * e + e * e + roundings * U * (c_plus + e).powi(2);
     specular_bound(c_plus * c_plus, alpha / 2.0, e_b, tier)
 }
 

@@ -1040,10 +1040,21 @@ fn check_case(case: &Case, backends: &[Option<Backend>], table: &mut Table, fail
         }
         // Bitwise groups and dispatch.
         let find = |want: Option<Backend>| results.iter().find(|(b, _)| *b == want).map(|r| &r.1);
-        let mut pairs = vec![
-            (Some(Backend::Scalar), Some(Backend::Sse2)),
-            (Some(Backend::Avx2Fma), Some(Backend::Avx512)),
-        ];
+        let mut pairs = vec![(Some(Backend::Scalar), Some(Backend::Sse2))];
+        // Fast Blinn-Phong's quotient on AVX-512 is a refined reciprocal
+        // estimate (`Lane::div_fast`), AVX2's a division: they agree within
+        // the bound above, not bit for bit.
+        let blinn_fast = tier == PowTier::Fast
+            && matches!(
+                case.cfg.kind,
+                Kind::Shade {
+                    lobe: Lobe::Blinn,
+                    ..
+                }
+            );
+        if !blinn_fast {
+            pairs.push((Some(Backend::Avx2Fma), Some(Backend::Avx512)));
+        }
         pairs.push((None, Some(dispatch_target())));
         for (a, b) in pairs {
             let (Some(ra), Some(rb)) = (find(a), find(b)) else {

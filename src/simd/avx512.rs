@@ -5,7 +5,9 @@
 //! prefers 256-bit ones when auto-vectorizing, even inside
 //! `#[target_feature(enable = "avx512f")]` functions. Every operation is
 //! exact or correctly rounded like its AVX2 counterpart (and `mul_add`
-//! fuses likewise), so both backends agree bit for bit.
+//! fuses likewise), so both backends agree bit for bit, except
+//! [`Lane::div_fast`] on `f32` (the fast tier's Blinn-Phong quotient): a
+//! `rcp14` estimate refined by one Newton step here, a division on AVX2.
 //!
 //! # Safety invariant
 //!
@@ -243,6 +245,20 @@ impl Lane for F32x16 {
     #[inline(always)]
     fn sqrt(self) -> Self {
         avx512!(Self(_mm512_sqrt_ps(self.0)))
+    }
+    #[inline(always)]
+    fn div_fast(self, divisor: Self) -> Self {
+        // `rcp14`'s `2^-14` is architectural (AVX2's `rcpps` guarantees
+        // only `1.5·2^-12`, too coarse for one step). The Newton step
+        // refines the quotient, not the reciprocal: the same four
+        // operations, and the remainder's FMA keeps the result within
+        // `u + 2^-28` (see `Lane::div_fast`).
+        avx512!({
+            let estimate = _mm512_rcp14_ps(divisor.0);
+            let quotient = _mm512_mul_ps(self.0, estimate);
+            let remainder = _mm512_fnmadd_ps(divisor.0, quotient, self.0);
+            Self(_mm512_fmadd_ps(remainder, estimate, quotient))
+        })
     }
     #[inline(always)]
     fn round_int(self) -> Self {
@@ -649,6 +665,90 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// `div_fast` (the `rcp14` estimate and one Newton step) lane by lane
+    /// against the `f64` quotient: within the documented `(u + 2^-28)·|q| +
+    /// 2^-149/|d|` for normal divisors up to `2^126` and normal quotients
+    /// up to `2^127`
+    /// (divisors over every binade's mantissas, numerators over the
+    /// `f32_probe` spread), exact where the quotient is an `f32` (products
+    /// `k·d` over `d`, from `2^-124` on), NaN for a NaN operand.
+    #[test]
+    fn div_fast_is_within_its_bound() {
+        if !available() {
+            std::println!("skipped: this CPU has no AVX-512F");
+            return;
+        }
+        // SAFETY: AVX-512F was detected just above.
+        unsafe { check_div_fast() }
+    }
+
+    #[target_feature(enable = "avx512f")]
+    fn check_div_fast() {
+        let relative = f64::powi(2.0, -24) + f64::powi(2.0, -28);
+        let normal = |x: f64| x.is_finite() && x.abs() >= f64::from(f32::MIN_POSITIVE);
+        let numerators: std::vec::Vec<f32> = f32_probe()
+            .into_iter()
+            .filter(|x| x.is_finite())
+            .step_by(97)
+            .collect();
+        let divisors = (0x0080_0000u32..0x7f00_0000)
+            .step_by(65_537)
+            .map(f32::from_bits);
+        let (mut checked, mut worst) = (0usize, 0.0f64);
+        for d in divisors.chain([1.0, 2.0, 3.0, 4.0, -0.75]) {
+            for chunk in numerators.chunks_exact(16) {
+                let mut got = [0.0f32; 16];
+                F32x16::load(chunk)
+                    .div_fast(F32x16::splat(d))
+                    .store(&mut got);
+                for (&n, &q) in chunk.iter().zip(&got) {
+                    let exact = f64::from(n) / f64::from(d);
+                    if !normal(exact) || exact.abs() > f64::powi(2.0, 127) {
+                        continue;
+                    }
+                    let error = (f64::from(q) - exact).abs();
+                    let bound = relative * exact.abs() + f64::powi(2.0, -149) / f64::from(d).abs();
+                    assert!(
+                        error <= bound,
+                        "{n:e} / {d:e}: {q:e} ({error:e}, bound {bound:e})"
+                    );
+                    if n.abs() >= f32::powi(2.0, -113) {
+                        worst = worst.max(error / exact.abs());
+                    }
+                    checked += 1;
+                }
+            }
+            let multiples: [f32; 16] = core::array::from_fn(|k| (k as f32 + 1.0) * d);
+            let mut got = [0.0f32; 16];
+            F32x16::load(&multiples)
+                .div_fast(F32x16::splat(d))
+                .store(&mut got);
+            for (k, (&n, &q)) in multiples.iter().zip(&got).enumerate() {
+                // Exact from `|n| ≥ 2^-124` on: below, the remainder's
+                // subnormal rounding may move the quotient by an ULP.
+                if f64::from(n) == (k as f64 + 1.0) * f64::from(d)
+                    && n.abs() >= 4.0 * f32::MIN_POSITIVE
+                {
+                    assert_eq!(q, k as f32 + 1.0, "{n:e} / {d:e}");
+                }
+            }
+        }
+        assert!(checked > 100_000, "{checked}");
+        std::println!(
+            "div_fast: {checked} quotients, max relative error {worst:e} for numerators from 2^-113 on \
+             (relative bound {relative:e})"
+        );
+        let mut got = [0.0f32; 16];
+        F32x16::splat(f32::NAN)
+            .div_fast(F32x16::splat(2.0))
+            .store(&mut got);
+        assert!(got.iter().all(|q| q.is_nan()));
+        F32x16::splat(1.0)
+            .div_fast(F32x16::splat(f32::NAN))
+            .store(&mut got);
+        assert!(got.iter().all(|q| q.is_nan()));
     }
 
     /// Bit patterns of `f32`: a spread of every binade of both signs,

@@ -1076,12 +1076,36 @@ pub fn n_dot_h<T: Real>(c: &Cos) -> f64 {
 /// Blinn-Phong's lobe base `N·(L+V)·max(N·(L+V), 0)/|L+V|²` (`(N·H)⁺²`,
 /// which the intensity model raises to `α/2`; the product keeps a NaN or
 /// `−∞` sum visible), 0 where `L + V = 0`.
+///
+/// Under [`with_fast_quotient`], the fast tier's form: also 0 where `|L+V|²`
+/// is below `T`'s normal range, and, with `estimate` (AVX-512's `f32`
+/// reciprocal estimate and Newton step, `Lane::div_fast`), NaN where
+/// `|L+V|²` is `+∞` or the quotient is not finite.
 pub fn n_dot_h_squared<T: Real>(c: &Cos) -> f64 {
-    if c.h2 <= 0.0 {
-        0.0
-    } else {
-        r::<T>(r::<T>(c.nh_sum * max0(c.nh_sum)) / c.h2)
+    let (fast, estimate) = FAST_QUOTIENT.with(StdCell::get);
+    if c.h2 <= 0.0 || (fast && c.h2 < T::MIN_POSITIVE.to_f64()) {
+        return 0.0;
     }
+    let quotient = r::<T>(r::<T>(c.nh_sum * max0(c.nh_sum)) / c.h2);
+    if estimate && !c.h2.is_nan() && (c.h2.is_infinite() || quotient.is_infinite()) {
+        f64::NAN
+    } else {
+        quotient
+    }
+}
+
+thread_local! {
+    /// `(fast tier, reciprocal estimate)` for [`n_dot_h_squared`].
+    static FAST_QUOTIENT: StdCell<(bool, bool)> = const { StdCell::new((false, false)) };
+}
+
+/// Runs `f` with [`n_dot_h_squared`] in the fast tier's form (`fast`), with
+/// AVX-512's reciprocal estimate (`estimate`) or the division.
+pub fn with_fast_quotient<R>(fast: bool, estimate: bool, f: impl FnOnce() -> R) -> R {
+    FAST_QUOTIENT.with(|c| c.set((fast, estimate)));
+    let r = f();
+    FAST_QUOTIENT.with(|c| c.set((false, false)));
+    r
 }
 
 /// `x^α` of the lobe for `x = max(cos, 0)`: NaN for a NaN `x`, and for an

@@ -644,6 +644,10 @@ pub enum PowModel {
 }
 
 impl PowModel {
+    /// A fast tier's model (the kernels' other fast-tier steps apply).
+    pub fn is_fast(self) -> bool {
+        matches!(self, Self::Fast32 | Self::Fast64)
+    }
     pub fn for_tier(tier: PowTier, single: bool) -> Self {
         match (tier, single) {
             (PowTier::Accurate, true) => Self::Accurate32,
@@ -1137,13 +1141,98 @@ impl Fmt {
     /// Blinn-Phong's lobe base `(N·H)⁺² = N·(L+V)·max(N·(L+V), 0)/|L+V|²` (the
     /// intensity model raises it to `α/2`), from the rounded sum `L + V`;
     /// `0` where `|L+V|² ≤ 0`.
-    pub fn n_dot_h_squared(&self, ch: &mut Chooser, n: [f64; 3], l: [f64; 3], v: [f64; 3]) -> Val {
+    ///
+    /// `fast` (the fast tier): the lobe is also `0` where `|L+V|² < MIN_POSITIVE`
+    /// (below the normal range), and the quotient is [`div_fast`](Self::div_fast).
+    pub fn n_dot_h_squared(
+        &self,
+        ch: &mut Chooser,
+        n: [f64; 3],
+        l: [f64; 3],
+        v: [f64; 3],
+        fast: bool,
+    ) -> Val {
         let Some((h, h2)) = self.half_sum(ch, l, v) else {
             return Val::point(0.0);
         };
+        if fast && self.below_normal(ch, h2) {
+            return Val::point(0.0);
+        }
         // `s·max(s, 0)`, as the kernel: a sum of `−∞` gives NaN.
         let s = self.dot_vals(n.map(Val::input), h);
-        self.div(self.mul(s, self.max0(s)), h2)
+        let square = self.mul(s, self.max0(s));
+        if fast {
+            self.div_fast(square, h2)
+        } else {
+            self.div(square, h2)
+        }
+    }
+
+    /// The smallest positive normal value.
+    fn min_normal(&self) -> f64 {
+        if self.single {
+            f64::from(f32::MIN_POSITIVE)
+        } else {
+            f64::MIN_POSITIVE
+        }
+    }
+
+    /// The kernels' `|L+V|² < MIN_POSITIVE` for a positive `a` (`false` for
+    /// NaN and `+∞`).
+    fn below_normal(&self, ch: &mut Chooser, a: Val) -> bool {
+        if a.unknown {
+            return ch.decide(false, true);
+        }
+        if a.special() {
+            return false;
+        }
+        let m = self.min_normal();
+        ch.decide(a.x < m, a.lo < m && a.hi >= m)
+    }
+
+    /// `Lane::div_fast`: the division on most backends, AVX-512's
+    /// reciprocal estimate and Newton step on `f32` (within
+    /// `(u + 2^-28)·|q| + 2^-149/|b|` for a normal divisor and quotient,
+    /// exact for an exact `f32` quotient where `|a| ≥ 2^-124`). Unspecified (any
+    /// value) for a finite numerator over `±∞`, where the step's `0·∞`
+    /// gives NaN and the division `0`; an infinite numerator may give NaN
+    /// for `+∞` (the step's `∞ − ∞`).
+    pub fn div_fast(&self, a: Val, b: Val) -> Val {
+        if a.unknown || b.unknown {
+            return Val::unknown();
+        }
+        if b.special() && !b.x.is_nan() && !a.special() {
+            return Val::unknown();
+        }
+        let q = self.div(a, b);
+        if q.unknown {
+            return q;
+        }
+        if q.special() {
+            return if q.x.is_infinite() {
+                Val::lenient(q.x)
+            } else {
+                q
+            };
+        }
+        if q.is_point() && a.x.abs() >= 2f64.powi(-124) {
+            // An exactly representable quotient comes out exact: the
+            // step's error before the last rounding is below `2^-28`.
+            return q;
+        }
+        // The estimate's error squared, and the remainder's subnormal
+        // rounding carried by `1/b`.
+        let smallest_divisor = b.lo.abs().min(b.hi.abs());
+        if smallest_divisor == 0.0 {
+            return Val::unknown();
+        }
+        let extra = 2f64.powi(-28);
+        let remainder = 2f64.powi(-149) / smallest_divisor;
+        Val {
+            lo: q.lo - extra * q.lo.abs() - remainder,
+            hi: q.hi + extra * q.hi.abs() + remainder,
+            ..q
+        }
     }
 
     /// `k_s·i_s·max(cos, 0)^α`, 0 where `N·L ≤ 0`.
@@ -1186,7 +1275,7 @@ impl Fmt {
                 self.lobe(ch, pow, a, rv, ks_is, m.alpha)
             }
             Lobe::Blinn => {
-                let base = self.n_dot_h_squared(ch, n, l, v);
+                let base = self.n_dot_h_squared(ch, n, l, v, pow.is_fast());
                 self.lobe(ch, pow, a, base, ks_is, m.alpha * 0.5)
             }
         };
