@@ -996,14 +996,29 @@ fn check_case<T: Float>(case: &Case, fault: Fault) -> Result<Summary, String> {
         check_scalar_api(case, &model, &inputs, &reference_params, &mut fails);
     }
 
-    // Bit for bit: the groups with the same arithmetic, and dispatch.
+    // Bit for bit: the groups with the same arithmetic, and dispatch. Fast
+    // Blinn-Phong's quotient (`Lane::div_fast`) is AVX-512's refined
+    // reciprocal estimate and AVX2's division: within the bound, not the
+    // same bits.
     let find = |want: Option<Backend>| runs.iter().find(|r| r.0 == want);
+    let blinn_fast = case.tier == PowTier::Fast
+        && matches!(
+            case.kind,
+            Kind::Shade {
+                lobe: Lobe::Blinn,
+                ..
+            }
+        );
+    let fused_pair = (Some(Backend::Avx2Fma), Some(Backend::Avx512));
     let pairs = [
         (Some(Backend::Scalar), Some(Backend::Sse2)),
-        (Some(Backend::Avx2Fma), Some(Backend::Avx512)),
+        fused_pair,
         (None, Some(Backend::active())),
     ];
     for (a, b) in pairs {
+        if blinn_fast && (a, b) == fused_pair {
+            continue;
+        }
         let (Some(ra), Some(rb)) = (find(a), find(b)) else {
             continue;
         };

@@ -1195,8 +1195,9 @@ impl Fmt {
     /// `(u + 2^-28)·|q| + 2^-149/|b|` for a normal divisor and quotient,
     /// exact for an exact `f32` quotient where `|a| ≥ 2^-124`). Unspecified (any
     /// value) for a finite numerator over `±∞`, where the step's `0·∞`
-    /// gives NaN and the division `0`; an infinite numerator may give NaN
-    /// for `+∞` (the step's `∞ − ∞`).
+    /// gives NaN and the division `0`, and beyond the documented range
+    /// (a quotient above `2^127`, a divisor above `2^126`); an infinite
+    /// numerator may give NaN for `+∞` (the step's `∞ − ∞`).
     pub fn div_fast(&self, a: Val, b: Val) -> Val {
         if a.unknown || b.unknown {
             return Val::unknown();
@@ -1207,6 +1208,16 @@ impl Fmt {
         let q = self.div(a, b);
         if q.unknown {
             return q;
+        }
+        // Outside the documented range (a quotient beyond `2^127`, where
+        // the estimated one may overflow, or a divisor beyond `2^126`,
+        // whose estimate is subnormal): unspecified.
+        let beyond = |x: f64, limit: i32| x.abs() > 2f64.powi(limit);
+        if !q.special() && (beyond(q.lo, 127) || beyond(q.hi, 127)) {
+            return Val::unknown();
+        }
+        if !b.special() && (beyond(b.lo, 126) || beyond(b.hi, 126)) {
+            return Val::unknown();
         }
         if q.special() {
             return if q.x.is_infinite() {
