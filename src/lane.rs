@@ -163,9 +163,9 @@ pub trait Lane:
     /// by default; AVX-512's `f32` lanes take the reciprocal estimate `y`
     /// of `rcp14` (relative error below `2^-14`, an architectural bound;
     /// the estimate's bits are the vendor's) and one Newton step on the
-    /// quotient, `q = self·y`,
-    /// `q + y·(self − divisor·q)` (both fused), four operations instead of
-    /// a division (whose throughput is ~9 of them there).
+    /// quotient, `q = self·y`, `q + y·(self − divisor·q)` (both fused),
+    /// four operations instead of a division (whose throughput is ~9 of
+    /// them there).
     ///
     /// Error: for a normal `divisor` with `|divisor| ≤ 2^126` and a normal
     /// quotient `q` with `|q| ≤ 2^127` (the estimated quotient must not
@@ -174,11 +174,11 @@ pub trait Lane:
     /// `self − divisor·q`, below `2^-36·|q|` unless `|self| < 2^-113`): the
     /// step leaves `y`'s error squared (`< 2^-28 = u/16`) before the last
     /// rounding, so an exactly representable quotient comes out exact
-    /// (where `|self| ≥ 2^-124`).
-    /// NaN operands give NaN. For other divisors (`±0`, subnormal, `±∞`,
-    /// beyond `2^126`) the result is unspecified (the estimate's `∞ − ∞`
-    /// or `0·∞` may give NaN where the division does not): the kernels
-    /// mask such lanes away.
+    /// (where `|self| ≥ 2^-124`). NaN operands give NaN. For other
+    /// divisors (`±0`, subnormal, `±∞`, beyond `2^126`) the result is
+    /// unspecified (the estimate's `∞ − ∞` or `0·∞` may give NaN where the
+    /// division does not): Blinn-Phong's kernel masks the zero and
+    /// subnormal ones away, and its docs give the infinite ones' outcome.
     #[inline(always)]
     #[must_use]
     fn div_fast(self, divisor: Self) -> Self {
