@@ -348,6 +348,16 @@ pub trait WideFn<W: Lane<Scalar = f64>> {
     fn call(&self, wide: W) -> W;
 }
 
+/// [`Lane::run_inner`]'s function for the scalar lanes: out of line as the
+/// SIMD backends' are. Inlined, every inner loop of a job landed in one
+/// function (two of them 1.5 MB of machine code each): the scalar lanes
+/// were 4.3 of the library's 12.7 MB (1.8 of 10.2 out of line), and the
+/// library's test-profile build took 394 s instead of 335 on two cores.
+#[inline(never)]
+fn inner_scalar<K: InnerLoop>(inner: K) {
+    inner.run();
+}
+
 /// Defines `round_int`, `exponent_mantissa` and `scale_pow2` of a scalar lane
 /// type through its bits, as the SSE2 backend does per lane.
 macro_rules! impl_scalar_lane {
@@ -460,7 +470,7 @@ macro_rules! impl_scalar_lane {
             }
             #[inline(always)]
             fn run_inner<K: InnerLoop>(inner: K) {
-                inner.run();
+                inner_scalar(inner);
             }
             #[inline(always)]
             fn pow_accurate(self, exponent: $t) -> Self {
