@@ -15,10 +15,9 @@
 //! `SHADING_EXHAUSTIVE=1`, e.g.
 //! `SHADING_EXHAUSTIVE=1 cargo test --release --test pow_exhaustive -- --nocapture`.
 //! `SHADING_EXHAUSTIVE_STRIDE=k` tests every k-th bit pattern (a quick
-//! smoke run); the default 1 is every one. `.ci/run` takes every 7th (its
-//! time goes to the library's builds); the whole sweep, about 6 minutes of
-//! `f64` `powf` on two cores, last passed on f99298d, whose `pow` code is
-//! the current one.
+//! smoke run); the default 1 is every one. `.ci/run` runs the whole sweep
+//! on its release build with `-C target-cpu=native` (about 6 minutes of
+//! `f64` `powf` on two cores).
 
 mod simd_common;
 
