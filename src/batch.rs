@@ -1071,6 +1071,29 @@ impl<L: Lane, S: ChunkSource<L>> BlockLights<L> for OneLight<L::Scalar, S> {
     }
 }
 
+/// One light for every sample, read from the caller's slice inside the
+/// inner loop's function rather than copied into its arguments: the copy
+/// was stored field by field (two 8-byte stores for the direction and the
+/// diffuse power) and read back by one 16-byte load, which cannot be
+/// forwarded from them and waited for the stores to reach the cache (~13%
+/// of a 64-sample call's profile, AVX-512).
+impl<L: Lane> BlockLights<L> for &Light<L::Scalar> {
+    #[inline(always)]
+    fn shade<M, P, V, const TERMS: bool>(self, model: M, pow: P, block: Block<'_, '_, L, V>)
+    where
+        M: ShadingModel<L::Scalar>,
+        P: PowFn<L::Scalar>,
+        V: ChunkSource<L>,
+    {
+        let single = OneLight {
+            directions: Broadcast(self.direction().to_array()),
+            diffuse: self.diffuse(),
+            specular: self.specular(),
+        };
+        single.shade::<M, P, V, TERMS>(model, pow, block);
+    }
+}
+
 /// Several uniform lights, their terms summed per chunk.
 impl<L: Lane> BlockLights<L> for &[Light<L::Scalar>] {
     #[inline(always)]
@@ -1275,14 +1298,7 @@ where
     macro_rules! with_lights {
         ($view:expr) => {
             match lights.0 {
-                LightsRepr::Uniform([light]) => {
-                    let single = OneLight {
-                        directions: Broadcast(light.direction().to_array()),
-                        diffuse: light.diffuse(),
-                        specular: light.specular(),
-                    };
-                    inner!($view, single)
-                }
+                LightsRepr::Uniform([light]) => inner!($view, light),
                 LightsRepr::Uniform(many) => inner!($view, many),
                 LightsRepr::PerSample {
                     directions,
@@ -1427,15 +1443,7 @@ where
             ($view:expr) => {{
                 let view = $view;
                 match lights.0 {
-                    LightsRepr::Uniform([light]) => {
-                        let directions = Broadcast(light.direction().to_array());
-                        let single = OneLight {
-                            directions,
-                            diffuse: light.diffuse(),
-                            specular: light.specular(),
-                        };
-                        inner!(view, single)
-                    }
+                    LightsRepr::Uniform([light]) => inner!(view, light),
                     LightsRepr::Uniform(many) => inner!(view, many),
                     LightsRepr::PerSample {
                         directions,

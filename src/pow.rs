@@ -1029,8 +1029,13 @@ const TABLE_SMALLEST_KEPT_N: f32 = -125.0;
 #[doc(hidden)]
 #[derive(Clone, Copy, Debug)]
 pub struct ScaledTablePow {
-    /// `k_s·i_s·2^(k/16)`; entry 0 is `k_s·i_s` itself (`2^0 = 1`).
-    sixteenths: [f32; 16],
+    /// `k_s·i_s`. The table of `k_s·i_s·2^(k/16)` is made from it where it
+    /// is used, in the batch's inner function: one vector multiply there
+    /// (hoisted from the loop), where a table made by the caller was
+    /// stored into the inner function's arguments piecewise and read back
+    /// by one 64-byte load, which cannot be forwarded from such stores
+    /// and waited for them to reach the cache.
+    specular: f32,
 }
 
 impl ScaledTablePow {
@@ -1043,9 +1048,16 @@ impl ScaledTablePow {
     pub fn new(specular: f32) -> Option<Self> {
         let magnitude = specular.abs();
         let exact = magnitude == 0.0 || (f32::MIN_POSITIVE..=f32::MAX / 2.0).contains(&magnitude);
-        exact.then(|| Self {
-            sixteenths: FAST_F32.exp2_sixteenths.map(|factor| factor * specular),
-        })
+        exact.then_some(Self { specular })
+    }
+
+    /// `k_s·i_s·2^(k/16)` for `k = 0..16`; entry 0 is `k_s·i_s` itself
+    /// (`2^0 = 1`).
+    #[inline(always)]
+    fn sixteenths(self) -> [f32; 16] {
+        FAST_F32
+            .exp2_sixteenths
+            .map(|factor| factor * self.specular)
     }
 }
 
@@ -1086,14 +1098,14 @@ impl PowFn<f32> for ScaledTablePow {
                 specular.store(&mut lanes[..L::LANES]);
                 lanes[..L::LANES]
                     .iter()
-                    .all(|s| s.to_bits() == self.sixteenths[0].to_bits())
+                    .all(|s| s.to_bits() == self.specular.to_bits())
             },
             "ScaledTablePow made for {} used with another specular power",
-            self.sixteenths[0]
+            self.specular
         );
         let x = if nonnegative { x } else { x.max0() };
         let (power, sum) = pow_table_parts(x, exponent, &FAST_F32, gate);
-        L::mul_add(power, sum.lookup16::<0>(&self.sixteenths), addend)
+        L::mul_add(power, sum.lookup16::<0>(&self.sixteenths()), addend)
     }
 }
 
