@@ -1,10 +1,12 @@
 //! Per-sample cost of the batch API beside the loop a user would write with
-//! glam, and beside a floor kernel that moves the same bytes with trivial
-//! arithmetic. Criterion reports time per call; divide by the size (or read
-//! the elements/s throughput) for ns per sample. All groups of one size run
-//! in the same process, so their ratios are measured side by side. The
-//! structure-of-arrays inputs and the outputs are 64-byte aligned (see
-//! `Aligned`), for the glam loop, the floor and the batches alike.
+//! glam, beside a floor kernel that moves the same bytes with trivial
+//! arithmetic, and (Phong, α = 32) beside the same arithmetic written by
+//! hand in AVX-512 intrinsics. Criterion reports time per call; divide by
+//! the size (or read the elements/s throughput) for ns per sample. All
+//! groups of one size run in the same process, so their ratios are
+//! measured side by side. The structure-of-arrays inputs and the outputs
+//! are 64-byte aligned (see `Aligned`), for the glam loop, the floor and
+//! the batches alike.
 //!
 //! `cargo bench --bench shading` (add `-- lambert/1Ki` to filter).
 
@@ -154,6 +156,110 @@ mod floor {
         }
         for j in i..len {
             out[j] = inputs.iter().map(|x| x[j]).sum();
+        }
+        if stream {
+            _mm_sfence();
+        }
+    }
+}
+
+/// Phong with α = 32 written directly in AVX-512 intrinsics, the loop the
+/// issue's title compares against: per register of 16 samples the three
+/// dot products (`N·(2L)` for `2(N·L)`), `R·V = N·(2L)·(N·V) − L·V`, the
+/// gate `N·L > 0` and the flush threshold as two compares (the second
+/// masked by the first), five squarings (the first zero-masked by the
+/// threshold), the diffuse term as a merge-masked multiply-add onto the
+/// ambient term, and the sum; non-temporal stores past 8 MiB moved, as the
+/// floor. The batch's arithmetic exactly (the bench checks the bits), with
+/// none of its generality: one uniform light, per-sample `N` and `V`, the
+/// total only.
+mod hand_written {
+    #[cfg(target_arch = "x86_64")]
+    use std::arch::x86_64::*;
+
+    /// The coefficients: `I_a`, `k_d`, `k_s` (unit light powers).
+    #[derive(Clone, Copy)]
+    pub struct Coefficients {
+        pub ambient: f32,
+        pub diffuse: f32,
+        pub specular: f32,
+    }
+
+    /// Shades `out`; `false` (nothing written) without AVX-512F.
+    pub fn phong_alpha32(
+        normals: [&[f32]; 3],
+        views: [&[f32]; 3],
+        light: [f32; 3],
+        k: Coefficients,
+        out: &mut [f32],
+    ) -> bool {
+        let len = out.len();
+        assert!(len.is_multiple_of(16));
+        assert!(normals.iter().chain(&views).all(|x| x.len() == len));
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: AVX-512F was just detected; lengths were checked.
+            unsafe { phong_alpha32_avx512(normals, views, light, k, out) };
+            return true;
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = (light, k);
+        false
+    }
+
+    /// # Safety
+    /// The CPU must have AVX-512F, every input as long as `out`, and the
+    /// length a multiple of 16.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn phong_alpha32_avx512(
+        [nx, ny, nz]: [&[f32]; 3],
+        [vx, vy, vz]: [&[f32]; 3],
+        [lx, ly, lz]: [f32; 3],
+        k: Coefficients,
+        out: &mut [f32],
+    ) {
+        let len = out.len();
+        let stream = len * 4 * 7 > 8 << 20 && out.as_ptr().align_offset(64) == 0;
+        let l = [_mm512_set1_ps(lx), _mm512_set1_ps(ly), _mm512_set1_ps(lz)];
+        let two_l = [lx, ly, lz].map(|c| _mm512_set1_ps(c + c));
+        let ambient = _mm512_set1_ps(k.ambient);
+        let half_diffuse = _mm512_set1_ps(0.5 * k.diffuse);
+        let specular = _mm512_set1_ps(k.specular);
+        // Where `x^32` is below the normal range: `x < 2^(-126/32)`.
+        let flush = _mm512_set1_ps((-126.0f32 / 32.0).exp2());
+        let zero = _mm512_setzero_ps();
+        let dst = out.as_mut_ptr();
+        let mut i = 0;
+        while i < len {
+            // SAFETY: i + 16 ≤ len for every input and the output; the
+            // output is 64-byte aligned where `stream`.
+            unsafe {
+                let load = |x: &[f32]| _mm512_loadu_ps(x.as_ptr().add(i));
+                let (nx, ny, nz) = (load(nx), load(ny), load(nz));
+                let (vx, vy, vz) = (load(vx), load(vy), load(vz));
+                let dot = |[ax, ay, az]: [__m512; 3], bx, by, bz| {
+                    _mm512_fmadd_ps(az, bz, _mm512_fmadd_ps(ay, by, _mm512_mul_ps(ax, bx)))
+                };
+                let n_dot_two_l = dot(two_l, nx, ny, nz);
+                let n_dot_v = dot([nx, ny, nz], vx, vy, vz);
+                let l_dot_v = dot(l, vx, vy, vz);
+                let r_dot_v = _mm512_fmsub_ps(n_dot_two_l, n_dot_v, l_dot_v);
+                let lit = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(n_dot_two_l, zero);
+                let kept = _mm512_mask_cmp_ps_mask::<_CMP_GE_OQ>(lit, r_dot_v, flush);
+                let mut power = _mm512_maskz_mul_ps(kept, r_dot_v, r_dot_v);
+                for _ in 0..4 {
+                    power = _mm512_mul_ps(power, power);
+                }
+                let diffuse = _mm512_mask3_fmadd_ps(half_diffuse, n_dot_two_l, ambient, lit);
+                let total = _mm512_fmadd_ps(specular, power, diffuse);
+                if stream {
+                    _mm512_stream_ps(dst.add(i), total);
+                } else {
+                    _mm512_storeu_ps(dst.add(i), total);
+                }
+            }
+            i += 16;
         }
         if stream {
             _mm_sfence();
@@ -326,6 +432,42 @@ fn phong(c: &mut Criterion) {
                     black_box(&mut *out);
                 })
             });
+        }
+        let coefficients = hand_written::Coefficients {
+            ambient: 0.1,
+            diffuse: 0.6,
+            specular: 0.3,
+        };
+        let (nc, vc) = (soa_n.components(), soa_v.components());
+        let hand = |out: &mut [f32]| {
+            hand_written::phong_alpha32(nc, vc, light.direction().to_array(), coefficients, out)
+        };
+        let mut expected = vec![0.0f32; size];
+        phong32
+            .intensity_batch(
+                0.1,
+                &n,
+                &v,
+                &l,
+                &mut expected,
+                BatchOptions::tier(PowTier::Fast),
+            )
+            .unwrap();
+        if hand(out) {
+            // The reference is only a reference if it computes the same.
+            let same = out
+                .iter()
+                .zip(&expected)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "the hand-written loop differs from the batch");
+            group.bench_function("hand_avx512_alpha32", |b| {
+                b.iter(|| {
+                    hand(out);
+                    black_box(&mut *out);
+                })
+            });
+        } else {
+            println!("phong/{name}/hand_avx512_alpha32: no AVX-512F on this CPU: skipped");
         }
         group.finish();
     }
