@@ -636,9 +636,13 @@ fn block_len<L: Lane>(borrowable: bool, remaining: usize) -> usize {
 trait ChunkSource<L: Lane>: Copy {
     /// The directions of the block's chunk `k` (samples `k·LANES..(k+1)·LANES`).
     fn chunk(&self, k: usize) -> SoaVec3<L>;
+    /// What [`cut`](Self::cut) gives: the source itself, or, for a
+    /// direction held by reference ([`BroadcastRef`]), its components.
+    type Cut: ChunkSource<L>;
     /// The source cut to its first `len` samples: with the length known to
     /// be `chunks·LANES`, the compiler drops the per-chunk bounds checks.
-    fn cut(self, len: usize) -> Self;
+    /// Called once per block, inside the inner loop's function.
+    fn cut(self, len: usize) -> Self::Cut;
     /// Prefetches chunk `k` (which may lie past the end).
     fn prefetch(&self, k: usize);
     /// Whether the direction is the same for every sample: a constant, so
@@ -666,6 +670,7 @@ impl<L: Lane> ChunkSource<L> for Broadcast<L::Scalar> {
         let [x, y, z] = self.0;
         SoaVec3::new(L::splat(x), L::splat(y), L::splat(z))
     }
+    type Cut = Self;
     #[inline(always)]
     fn cut(self, _len: usize) -> Self {
         self
@@ -675,6 +680,42 @@ impl<L: Lane> ChunkSource<L> for Broadcast<L::Scalar> {
     #[inline(always)]
     fn uniform(&self) -> Option<[L::Scalar; 3]> {
         Some(self.0)
+    }
+}
+
+/// The same direction for every sample, by reference into the caller's
+/// [`Directions::Uniform`]: the inner loop's function reads it (in
+/// [`cut`](ChunkSource::cut), once per block) instead of the caller
+/// copying its components into the loop's arguments, which the loop read
+/// back in a wider load than the copy's stores, a store-forwarding stall
+/// per call (as for one uniform light: `BlockLights for &Light`).
+struct BroadcastRef<'a, V>(&'a V);
+
+impl<V> Clone for BroadcastRef<'_, V> {
+    #[inline(always)]
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl<V> Copy for BroadcastRef<'_, V> {}
+
+impl<L: Lane, V: Vector3<Scalar = L::Scalar>> ChunkSource<L> for BroadcastRef<'_, V> {
+    const UNIFORM: bool = true;
+    #[inline(always)]
+    fn chunk(&self, k: usize) -> SoaVec3<L> {
+        ChunkSource::<L>::cut(*self, 0).chunk(k)
+    }
+    type Cut = Broadcast<L::Scalar>;
+    #[inline(always)]
+    fn cut(self, _len: usize) -> Broadcast<L::Scalar> {
+        Broadcast(self.0.to_array())
+    }
+    #[inline(always)]
+    fn prefetch(&self, _k: usize) {}
+    #[inline(always)]
+    fn uniform(&self) -> Option<[L::Scalar; 3]> {
+        Some(self.0.to_array())
     }
 }
 
@@ -696,6 +737,7 @@ impl<L: Lane> ChunkSource<L> for Components<'_, L::Scalar> {
             L::load(&self.z[o..o + L::LANES]),
         )
     }
+    type Cut = Self;
     #[inline(always)]
     fn cut(self, len: usize) -> Self {
         Self {
@@ -968,7 +1010,7 @@ where
     // reloaded (and Blinn-Phong's `α/2` recomputed) in every chunk, LLVM
     // not proving that the output stores leave them alone.
     job.lights
-        .shade::<M, P, V, TERMS>(*job.model, job.pow, block);
+        .shade::<M, P, V::Cut, TERMS>(*job.model, job.pow, block);
     if job.stream {
         L::stream_fence();
     }
@@ -1319,7 +1361,7 @@ where
         };
     }
     match view {
-        Directions::Uniform(v) => with_lights!(Broadcast(v.to_array())),
+        Directions::Uniform(v) => with_lights!(BroadcastRef(v)),
         per_sample => {
             let Some(view) = in_place(per_sample, samples.clone()) else {
                 return false;
@@ -1462,7 +1504,7 @@ where
             }};
         }
         match view {
-            Directions::Uniform(v) => run!(Broadcast(v.to_array())),
+            Directions::Uniform(v) => run!(BroadcastRef(v)),
             per_sample => run!(v_buf.components(per_sample, start, block, padded)),
         }
         if let (true, Some((tail_first, tail_second))) = (partial, &tail) {
