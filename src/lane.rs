@@ -48,6 +48,13 @@ pub trait Lane:
     /// masking, `vfmadd231ps {k}`): the kernels then prefer a select to a
     /// clamp where both give the same bits.
     const MASKED_MUL_ADD: bool = false;
+    /// `true` if [`scale_pow2_floor`](Self::scale_pow2_floor) runs at full
+    /// speed whatever the result (AVX-512's `scalef`). The default's
+    /// products make a subnormal or an underflow for results below the
+    /// normal range, which costs a microcode assist on x86; callers that
+    /// discard such results clamp the exponent first where this is `false`
+    /// (fast Phong α = 37.5, AVX2, 1 Ki: 3.98 → 2.32 ns/sample).
+    const FAST_SCALE_POW2: bool = false;
 
     /// Every lane set to `value`.
     #[must_use]
@@ -557,6 +564,7 @@ impl<L: Lane> Lane for Pair<L> {
     const LANES: usize = 2 * L::LANES;
     const FUSES_MUL_ADD: bool = L::FUSES_MUL_ADD;
     const MASKED_MUL_ADD: bool = L::MASKED_MUL_ADD;
+    const FAST_SCALE_POW2: bool = L::FAST_SCALE_POW2;
 
     #[inline(always)]
     fn splat(value: Self::Scalar) -> Self {

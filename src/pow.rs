@@ -995,11 +995,22 @@ fn pow_table_parts<L: Lane<Scalar = f32>>(
     let sum = L::mul_add(log2_x, alpha, magic);
     let n = sum - magic;
     let f = L::mul_sub(log2_x, alpha, n);
-    let power = L::mul_add(f, horner(f, &tables.exp2), one).scale_pow2_floor(n);
+    let smallest_kept = L::splat(TABLE_SMALLEST_KEPT_N);
+    // The lanes below the kept range become 0 below; clamped there, the
+    // default scaling's products never make a subnormal or an underflow
+    // (a microcode assist each on x86, in every lane whose `x^α` is below
+    // 2^-125, `x = 0` included: `n = −∞`). The clamp changes no kept lane
+    // (a NaN `n` stays NaN). `scalef` needs none.
+    let scale = if L::FAST_SCALE_POW2 {
+        n
+    } else {
+        n.at_least(smallest_kept)
+    };
+    let power = L::mul_add(f, horner(f, &tables.exp2), one).scale_pow2_floor(scale);
     // Written so that the kept value is the "true" arm (a NaN `n` keeps
     // its NaN result): a compare (masked by `gate`) and `scalef`'s
     // zero-masking on AVX-512.
-    let kept = n.not_lt_where(L::splat(TABLE_SMALLEST_KEPT_N), gate);
+    let kept = n.not_lt_where(smallest_kept, gate);
     (L::select(kept, power, L::splat(0.0)), sum)
 }
 
@@ -1274,7 +1285,21 @@ fn pow_table_wide<W: Lane<Scalar = f64>>(x: W, alpha: f64, tables: &AccurateTabl
     let low = W::splat(-1000.0);
     let result = W::mul_add(sixteenths * f, q, sixteenths).scale_pow2_floor(n.at_least(low));
     let result = W::select(n.not_lt(low), result, zero);
-    W::select(result.not_lt(W::splat(ACCURATE_FLUSH_BELOW)), result, zero)
+    let kept = result.not_lt(W::splat(ACCURATE_FLUSH_BELOW));
+    // LLVM may move this select past the caller's conversion to `f32`
+    // (AVX2, opt-level 2: it converted, then selected in `f32`): the
+    // flushed values would become subnormal `f32`s first, a microcode
+    // assist each (`tests/pow.rs` checks the underflow flag; the release
+    // build's time did not change). Raised to `2^-126`, they convert exactly,
+    // and the kept values are unchanged (at least `ACCURATE_FLUSH_BELOW`,
+    // which rounds to `2^-126` anyway; a NaN stays NaN). AVX-512 needs
+    // none: there the select is `scalef`'s zero-masking.
+    let result = if W::FAST_SCALE_POW2 {
+        result
+    } else {
+        result.at_least(W::splat(f64::from(f32::MIN_POSITIVE)))
+    };
+    W::select(kept, result, zero)
 }
 
 /// Fast tier, `f64` lanes: the polynomial algorithm of the module docs

@@ -244,6 +244,78 @@ fn subnormal_results_are_zero() {
     }
 }
 
+/// The x86 status flags of the calling thread's SSE/AVX arithmetic that
+/// `f` raised: underflow (`UE`: a tiny, inexact result, i.e. a subnormal
+/// or an underflow to 0) and denormal operand (`DE`). Such results and
+/// operands are what costs a microcode assist per instruction on x86.
+#[cfg(target_arch = "x86_64")]
+#[allow(deprecated)] // `_mm_getcsr`/`_mm_setcsr`: still the way to read MXCSR
+fn underflow_flags_raised_by(f: impl FnOnce()) -> (bool, bool) {
+    use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
+    const UE: u32 = 1 << 4;
+    const DE: u32 = 1 << 1;
+    // SAFETY: SSE is part of x86-64; clearing the sticky exception flags
+    // (masks and rounding mode untouched) changes no result.
+    unsafe { _mm_setcsr(_mm_getcsr() & !(UE | DE)) };
+    f();
+    // SAFETY: as above, a read of the status register.
+    let csr = unsafe { _mm_getcsr() };
+    (csr & UE != 0, csr & DE != 0)
+}
+
+/// Results below the normal range become 0 without a slow path on every
+/// backend: no instruction of a batch makes a subnormal or an underflow
+/// on the way (each would cost a microcode assist; before the fast tier's
+/// tables clamped the scaling's exponent, AVX2 fast Phong at α = 37.5 ran
+/// 1.7x slower for them). Bases from 0 to 1, tiny ones and negative
+/// cosines included (their results underflow for every α here), normal
+/// and not themselves subnormal.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn underflowing_results_take_no_slow_path() {
+    // The detector itself: a product of two tiny normals underflows.
+    let tiny = std::hint::black_box(1e-30f32);
+    let (ue, _) = underflow_flags_raised_by(|| {
+        std::hint::black_box(tiny * tiny);
+    });
+    assert!(ue, "MXCSR's underflow flag did not record an underflow");
+
+    let mut bases: Vec<f32> = (0..=4096).map(|i| i as f32 / 4096.0).collect();
+    bases.extend([
+        -1.0, -0.5, -1e-20, 1e-30, 1e-20, 1e-10, 1e-5, 1e-3, 0.0625, 0.0973,
+    ]);
+    let mut probe = PowProbe::new();
+    let mut out = vec![0.0f32; bases.len()];
+    let mut failures = Vec::new();
+    for backend in available_backends("underflow flags") {
+        for tier in [PowTier::Accurate, PowTier::Fast] {
+            for alpha in [1.5f32, 8.0, 32.0, 37.5, 128.0, 300.5, 1000.0] {
+                let (ue, de) = underflow_flags_raised_by(|| {
+                    probe.run(backend, tier, alpha, &bases, &mut out).unwrap();
+                });
+                let case = format!("{} {tier:?} α = {alpha}", backend.name());
+                if ue || de {
+                    failures.push(format!("{case}: underflow {ue}, denormal operand {de}"));
+                }
+                // 1e-30^α underflows for every α here.
+                let flushed = bases
+                    .iter()
+                    .zip(&out)
+                    .filter(|&(&x, &y)| x > 0.0 && y == 0.0);
+                assert!(
+                    flushed.count() > 0,
+                    "{case}: no positive base's result was flushed"
+                );
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "subnormals or underflows on the way (a slow path):\n{}",
+        failures.join("\n")
+    );
+}
+
 #[test]
 fn subnormal_bases() {
     let bases = [

@@ -146,6 +146,7 @@ impl Lane for F32x16 {
     const LANES: usize = 16;
     const FUSES_MUL_ADD: bool = true;
     const MASKED_MUL_ADD: bool = true;
+    const FAST_SCALE_POW2: bool = true;
 
     #[inline(always)]
     fn splat(value: f32) -> Self {
@@ -364,6 +365,7 @@ impl Lane for F64x8 {
     const LANES: usize = 8;
     const FUSES_MUL_ADD: bool = true;
     const MASKED_MUL_ADD: bool = true;
+    const FAST_SCALE_POW2: bool = true;
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
