@@ -170,9 +170,9 @@ mod floor {
 /// masked by the first), five squarings (the first zero-masked by the
 /// threshold), the diffuse term as a merge-masked multiply-add onto the
 /// ambient term, and the sum; non-temporal stores past 8 MiB moved, as the
-/// floor. The batch's arithmetic exactly (the bench checks the bits), with
-/// none of its generality: one uniform light, per-sample `N` and `V`, the
-/// total only.
+/// floor. The batch's arithmetic and flush threshold exactly (the bench
+/// checks the bits against the AVX-512 batch), with none of its
+/// generality: one uniform light, per-sample `N` and `V`, the total only.
 mod hand_written {
     #[cfg(target_arch = "x86_64")]
     use std::arch::x86_64::*;
@@ -226,8 +226,9 @@ mod hand_written {
         let ambient = _mm512_set1_ps(k.ambient);
         let half_diffuse = _mm512_set1_ps(0.5 * k.diffuse);
         let specular = _mm512_set1_ps(k.specular);
-        // Where `x^32` is below the normal range: `x < 2^(-126/32)`.
-        let flush = _mm512_set1_ps((-126.0f32 / 32.0).exp2());
+        // The batch's flush threshold for `x^32`: `2^(-126/32)·(1 + 2^-12)`,
+        // just above where repeated squaring could leave the normal range.
+        let flush = _mm512_set1_ps(((-126.0f64 / 32.0).exp2() * (1.0 + 1.0 / 4096.0)) as f32);
         let zero = _mm512_setzero_ps();
         let dst = out.as_mut_ptr();
         let mut i = 0;
@@ -442,18 +443,16 @@ fn phong(c: &mut Criterion) {
         let hand = |out: &mut [f32]| {
             hand_written::phong_alpha32(nc, vc, light.direction().to_array(), coefficients, out)
         };
-        let mut expected = vec![0.0f32; size];
-        phong32
-            .intensity_batch(
-                0.1,
-                &n,
-                &v,
-                &l,
-                &mut expected,
-                BatchOptions::tier(PowTier::Fast),
-            )
-            .unwrap();
-        if hand(out) {
+        if Backend::Avx512.is_available() && hand(out) {
+            // Against the AVX-512 batch, whatever `SHADING_BACKEND` forces.
+            let mut expected = vec![0.0f32; size];
+            let options = BatchOptions {
+                tier: PowTier::Fast,
+                backend: Some(Backend::Avx512),
+            };
+            phong32
+                .intensity_batch(0.1, &n, &v, &l, &mut expected, options)
+                .unwrap();
             // The reference is only a reference if it computes the same.
             let same = out
                 .iter()
@@ -467,7 +466,7 @@ fn phong(c: &mut Criterion) {
                 })
             });
         } else {
-            println!("phong/{name}/hand_avx512_alpha32: no AVX-512F on this CPU: skipped");
+            println!("phong/{name}/hand_avx512_alpha32: no AVX-512 backend here: skipped");
         }
         group.finish();
     }

@@ -53,7 +53,10 @@ pub trait Lane:
     /// products make a subnormal or an underflow for results below the
     /// normal range, which costs a microcode assist on x86; callers that
     /// discard such results clamp the exponent first where this is `false`
-    /// (fast Phong α = 37.5, AVX2, 1 Ki: 3.98 → 2.32 ns/sample).
+    /// (fast Phong α = 37.5, AVX2, 1 Ki: 3.98 → 2.32 ns/sample). Where it
+    /// is `true` a select after the scaling is `scalef`'s zero-masking,
+    /// whose masked lanes raise nothing, so the accurate tier's flush
+    /// needs no clamp before its conversion to `f32` either.
     const FAST_SCALE_POW2: bool = false;
 
     /// Every lane set to `value`.

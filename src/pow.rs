@@ -207,7 +207,7 @@ pub trait PowFn<T: Real>: Copy {
     /// [`pow_gated_nonnegative`](Self::pow_gated_nonnegative)'s power where
     /// `nonnegative`, else [`pow_gated`](Self::pow_gated)'s. The default
     /// is that product and sum as one multiply-add; [`ScaledTablePow`]
-    /// has `specular` in its table already.
+    /// multiplies `specular` into its table instead.
     #[inline(always)]
     fn gated_lobe_plus<L: Lane<Scalar = T>>(
         self,
@@ -999,8 +999,9 @@ fn pow_table_parts<L: Lane<Scalar = f32>>(
     // The lanes below the kept range become 0 below; clamped there, the
     // default scaling's products never make a subnormal or an underflow
     // (a microcode assist each on x86, in every lane whose `x^α` is below
-    // 2^-125, `x = 0` included: `n = −∞`). The clamp changes no kept lane
-    // (a NaN `n` stays NaN). `scalef` needs none.
+    // 2^-125 but not 0; at `x = 0`, `f` and the power are NaN, which no
+    // product underflows). The clamp changes no kept lane (a NaN `n` stays
+    // NaN). `scalef` needs none.
     let scale = if L::FAST_SCALE_POW2 {
         n
     } else {
@@ -1020,8 +1021,9 @@ fn pow_table_parts<L: Lane<Scalar = f32>>(
 const TABLE_SMALLEST_KEPT_N: f32 = -125.0;
 
 /// The fast tier's table path with its sixteenths' factors `2^(k/16)`
-/// multiplied, once per batch, by the specular power `k_s·i_s` of a
-/// batch's one light: [`gated_lobe_plus`](PowFn::gated_lobe_plus) then
+/// multiplied by the specular power `k_s·i_s` of a batch's one light (in
+/// the inner function, once: the product is hoisted out of the loop):
+/// [`gated_lobe_plus`](PowFn::gated_lobe_plus) then
 /// ends in one multiply-add, `2^⌊n⌋·(1 + f·Q(f))` times the looked-up
 /// `k_s·i_s·2^(k/16)` plus the addend, instead of a product with the
 /// looked-up factor and a multiply-add by `k_s·i_s` (one operation fewer

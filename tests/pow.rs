@@ -269,7 +269,10 @@ fn underflow_flags_raised_by(f: impl FnOnce()) -> (bool, bool) {
 /// tables clamped the scaling's exponent, AVX2 fast Phong at α = 37.5 ran
 /// 1.7x slower for them). Bases from 0 to 1, tiny ones and negative
 /// cosines included (their results underflow for every α here), normal
-/// and not themselves subnormal.
+/// and not themselves subnormal. Through `PowProbe` (`k_s = i_s = 1`, the
+/// terms): a kept result just above `2^-125` times a specular power below
+/// 1 can still be a subnormal product where the multiply-add does not
+/// fuse (SSE2, scalar lanes), which this does not see.
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn underflowing_results_take_no_slow_path() {
