@@ -423,6 +423,19 @@ macro_rules! impl_scalar_lane {
                 )
             }
             #[inline(always)]
+            fn square_where(self, mask: bool) -> Self {
+                // LLVM speculates a product past a select of scalars (it
+                // assumes no one reads the FP flags), so the default's
+                // select-then-square became square-then-select in release
+                // builds: a flushed tiny base's square was formed, a
+                // subnormal (a microcode assist), and so was every later
+                // squaring of it. `black_box` hides that the kept value is
+                // `+0` for a cleared lane, so no product of it can move
+                // above the select. Same bits; one store and load.
+                let kept = core::hint::black_box(if mask { self } else { 0.0 });
+                kept * kept
+            }
+            #[inline(always)]
             fn select(mask: bool, if_true: Self, if_false: Self) -> Self {
                 if mask {
                     if_true

@@ -272,11 +272,10 @@ fn underflow_flags_raised_by(f: impl FnOnce()) -> (bool, bool) {
 /// and not themselves subnormal. Through `PowProbe` (`k_s = i_s = 1`, the
 /// terms): a kept result just above `2^-125` times a specular power below
 /// 1 can still be a subnormal product where the multiply-add does not
-/// fuse (SSE2, scalar lanes), which this does not see. Known and reported
-/// rather than failed: the scalar backend's repeated squaring (integral
-/// α, fast tier) in optimized builds, where LLVM forms the flushed lanes'
-/// products and selects after them (on x86-64 that backend runs only when
-/// forced; elsewhere it is the batches' backend).
+/// fuse (SSE2, scalar lanes), which this does not see. Run it in release
+/// builds too: there LLVM once moved the scalar lanes' squaring above the
+/// select that flushes a base (fixed with a value barrier in
+/// `Lane::square_where` for scalars).
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn underflowing_results_take_no_slow_path() {
@@ -301,16 +300,7 @@ fn underflowing_results_take_no_slow_path() {
                     probe.run(backend, tier, alpha, &bases, &mut out).unwrap();
                 });
                 let case = format!("{} {tier:?} α = {alpha}", backend.name());
-                let known =
-                    backend == Backend::Scalar && tier == PowTier::Fast && alpha.fract() == 0.0;
-                if (ue || de) && known {
-                    // Known, not yet fixed: in optimized builds the scalar
-                    // backend's repeated squaring forms the flushed lanes'
-                    // products (LLVM moves the select after the multiply).
-                    println!(
-                        "{case}: underflow {ue}, denormal operand {de} (known: scalar squaring)"
-                    );
-                } else if ue || de {
+                if ue || de {
                     failures.push(format!("{case}: underflow {ue}, denormal operand {de}"));
                 }
                 // 1e-30^α underflows for every α here.
