@@ -1036,11 +1036,13 @@ impl<L: Lane, S: ChunkSource<L>> BlockLights<L> for OneLight<L::Scalar, S> {
         let directions = self.directions.cut(chunks * L::LANES);
         let (d, s) = model.scaled_powers(self.diffuse, self.specular);
         // The two special loops below exist only where constants say they
-        // can run (`S::UNIFORM` among them): rustc emits no code for them
+        // can run (the cut source's `UNIFORM` among them: the type whose
+        // `uniform` they call): rustc emits no code for them
         // in the other instances. They need fused multiply-adds: without
         // FMA the batches keep the scalar API's evaluation order, bit for
         // bit.
-        let uniform = if M::DIFFUSE_ONLY && !TERMS && L::FUSES_MUL_ADD && S::UNIFORM {
+        let one_direction = <S::Cut as ChunkSource<L>>::UNIFORM;
+        let uniform = if M::DIFFUSE_ONLY && !TERMS && L::FUSES_MUL_ADD && one_direction {
             directions.uniform()
         } else {
             None
@@ -1050,7 +1052,7 @@ impl<L: Lane, S: ChunkSource<L>> BlockLights<L> for OneLight<L::Scalar, S> {
         // both scalings are exact (then the bits are those of the other
         // loop, unless a product or partial sum of `N·L` is subnormal or
         // beyond half the largest finite value).
-        let doubled = if M::DOUBLED_N_DOT_L && !TERMS && L::FUSES_MUL_ADD && S::UNIFORM {
+        let doubled = if M::DOUBLED_N_DOT_L && !TERMS && L::FUSES_MUL_ADD && one_direction {
             directions.uniform().and_then(|l| {
                 let two_l = l.map(|c| c + c);
                 let half_d = d * <L::Scalar as Real>::HALF;
