@@ -922,9 +922,41 @@ struct OneLight<T, S> {
     specular: T,
 }
 
+/// Whether a block's stores are non-temporal: known at compile time where
+/// the batch is shaded in place (never: [`InCache`]), a runtime flag in the
+/// block driver ([`MaybeStream`]).
+trait StreamFlag: Copy {
+    /// `true` to store non-temporally and prefetch ahead.
+    fn streams(self) -> bool;
+}
+
+/// Stores that stay in the caches: the in-place path's loops then carry no
+/// test of the flag per chunk (LLVM does not unswitch them; on AVX-512
+/// each test is a branch uop beside the 512-bit operations).
+#[derive(Clone, Copy)]
+struct InCache;
+
+impl StreamFlag for InCache {
+    #[inline(always)]
+    fn streams(self) -> bool {
+        false
+    }
+}
+
+/// A block driver's flag, decided per batch at run time.
+#[derive(Clone, Copy)]
+struct MaybeStream(bool);
+
+impl StreamFlag for MaybeStream {
+    #[inline(always)]
+    fn streams(self) -> bool {
+        self.0
+    }
+}
+
 /// The inner loop's arguments, run through [`Lane::run_inner`]; `G` is the
-/// lights ([`OneLight`] or several, `&[Light<T>]`).
-struct ShadeChunks<'a, 'o, L: Lane, M, P, V, G, const TERMS: bool> {
+/// lights ([`OneLight`] or several, `&[Light<T>]`), `S` whether to stream.
+struct ShadeChunks<'a, 'o, L: Lane, M, P, V, G, S, const TERMS: bool> {
     model: &'a M,
     pow: P,
     ambient: L::Scalar,
@@ -934,16 +966,17 @@ struct ShadeChunks<'a, 'o, L: Lane, M, P, V, G, const TERMS: bool> {
     lights: G,
     first: &'o mut [L::Scalar],
     second: &'o mut [L::Scalar],
-    stream: bool,
+    stream: S,
 }
 
-impl<L, M, P, V, G, const TERMS: bool> InnerLoop for ShadeChunks<'_, '_, L, M, P, V, G, TERMS>
+impl<L, M, P, V, G, S, const TERMS: bool> InnerLoop for ShadeChunks<'_, '_, L, M, P, V, G, S, TERMS>
 where
     L: Lane,
     M: ShadingModel<L::Scalar>,
     P: PowFn<L::Scalar>,
     V: ChunkSource<L>,
     G: BlockLights<L>,
+    S: StreamFlag,
 {
     #[inline(always)]
     fn run(self) {
@@ -977,22 +1010,30 @@ trait BlockLights<L: Lane>: Sized {
 }
 
 // Past the caches, the loops prefetch this many chunks ahead (1 KiB per
-// input stream with 16 `f32` lanes) and store non-temporally; a runtime
-// flag, tested in every chunk (LLVM does not unswitch a loop this large:
-// two well-predicted branches per chunk).
+// input stream with 16 `f32` lanes) and store non-temporally. In the
+// block driver that is a runtime flag, tested in every chunk (LLVM does
+// not unswitch a loop this large: two well-predicted branches per chunk);
+// the in-place path, which never streams, knows it at compile time
+// (`InCache`): fast Phong, AVX-512, 1 Ki, α = 32, median of 15
+// interleaved runs 0.334 → 0.319 ns/sample (busy 2.8 GHz host; α = 37.5
+// 0.538 → 0.522), ten fewer instructions per two-register step (the two
+// tests, and two input pointers no longer spilled).
 const AHEAD: usize = 16;
 
 /// The inner loop over chunks `0..chunks` of one block.
 #[inline(always)]
-fn shade_chunks<L, M, P, V, G, const TERMS: bool>(job: ShadeChunks<'_, '_, L, M, P, V, G, TERMS>)
-where
+fn shade_chunks<L, M, P, V, G, S, const TERMS: bool>(
+    job: ShadeChunks<'_, '_, L, M, P, V, G, S, TERMS>,
+) where
     L: Lane,
     M: ShadingModel<L::Scalar>,
     P: PowFn<L::Scalar>,
     V: ChunkSource<L>,
     G: BlockLights<L>,
+    S: StreamFlag,
 {
     let len = job.chunks * L::LANES;
+    let stream = job.stream.streams();
     let block = Block {
         chunks: job.chunks,
         ambient: L::splat(job.ambient),
@@ -1004,14 +1045,14 @@ where
         } else {
             &mut []
         },
-        stream: job.stream,
+        stream,
     };
     // A copy in registers: through the reference, the model's fields were
     // reloaded (and Blinn-Phong's `α/2` recomputed) in every chunk, LLVM
     // not proving that the output stores leave them alone.
     job.lights
         .shade::<M, P, V::Cut, TERMS>(*job.model, job.pow, block);
-    if job.stream {
+    if stream {
         L::stream_fence();
     }
 }
@@ -1321,7 +1362,7 @@ where
     let chunks = samples.len() / L::LANES;
     macro_rules! inner {
         ($view:expr, $lights:expr) => {
-            L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
+            L::run_inner(ShadeChunks::<L, M, P, _, _, _, TERMS> {
                 model,
                 pow,
                 ambient,
@@ -1335,7 +1376,7 @@ where
                 } else {
                     &mut []
                 },
-                stream: false,
+                stream: InCache,
             })
         };
     }
@@ -1469,7 +1510,7 @@ where
         // light, one per-sample light, or several.
         macro_rules! inner {
             ($view:expr, $lights:expr) => {
-                L::run_inner(ShadeChunks::<L, M, P, _, _, TERMS> {
+                L::run_inner(ShadeChunks::<L, M, P, _, _, _, TERMS> {
                     model,
                     pow,
                     ambient,
@@ -1479,7 +1520,7 @@ where
                     lights: $lights,
                     first: &mut *sink.0,
                     second: &mut *sink.1,
-                    stream: stream && !partial,
+                    stream: MaybeStream(stream && !partial),
                 })
             };
         }
