@@ -32,7 +32,9 @@
 //!   `N·(L+V)`, relative to `|L+V|`; `7u`: `|L+V|²`, the square and the
 //!   quotient; `7.07u` in the fast tier, whose quotient on AVX-512 is a
 //!   refined reciprocal estimate within `1.07u`, [`Lane::div_fast`], and
-//!   whose lobe is `0` where `|L+V|² < 2^-126`); below, read
+//!   whose `|L+V|²` has `2^-126` added to keep that divisor normal: a
+//!   change below `u/4` of it where `|L+V|² ≥ 2^-100`, so the bound holds
+//!   unless `L` and `V` are opposite to within about `2^-50`); below, read
 //!   `(b, e_b, α/2)` for `(c⁺, e, α)`;
 //! - so the specular term `k_s·i_s·(c⁺)^α` is within
 //!   `k_s·i_s·(D + (c⁺ + e)^α·(ε + 3u) + τ)`, where `D` is the cosine's
@@ -1129,7 +1131,7 @@ impl<L: Lane, S: ChunkSource<L>> BlockLights<L> for OneLight<L::Scalar, S> {
                 let n = normals.chunk(k);
                 let c = Cosines {
                     n_dot_l: n.dot(two_l),
-                    ..n.cosines(l, view.chunk(k))
+                    ..n.cosines_in_tier(l, view.chunk(k), pow.fast_tier())
                 };
                 let total = model.light_total_doubled_with(c, ambient, half_diffuse, specular, pow);
                 store_chunk(total, out, stream);
@@ -1142,7 +1144,11 @@ impl<L: Lane, S: ChunkSource<L>> BlockLights<L> for OneLight<L::Scalar, S> {
                     view.prefetch(k + AHEAD);
                     directions.prefetch(k + AHEAD);
                 }
-                let c = normals.chunk(k).cosines(directions.chunk(k), view.chunk(k));
+                let c = normals.chunk(k).cosines_in_tier(
+                    directions.chunk(k),
+                    view.chunk(k),
+                    pow.fast_tier(),
+                );
                 if TERMS {
                     let (d, s) = model.light_terms_with(c, diffuse, specular, pow);
                     store_chunk(d, out, stream);
@@ -1193,7 +1199,7 @@ impl<L: Lane> BlockLights<L> for &[Light<L::Scalar>] {
             let (n, v) = (block.normals.chunk(k), block.view.chunk(k));
             let (mut diffuse, mut specular) = (zero, zero);
             for light in self {
-                let c = n.cosines(SoaVec3::splat(light.direction()), v);
+                let c = n.cosines_in_tier(SoaVec3::splat(light.direction()), v, pow.fast_tier());
                 let (d, s) = model.scaled_powers(light.diffuse(), light.specular());
                 let (d, s) = model.light_terms_with(c, L::splat(d), L::splat(s), pow);
                 diffuse = diffuse + d;

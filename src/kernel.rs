@@ -122,27 +122,30 @@ pub(crate) fn n_dot_h<L: Lane>(c: Cosines<L>) -> L {
 /// [`Lane::div_fast`] (AVX-512: a reciprocal estimate and one Newton step,
 /// within `1.07u` instead of `0.5u`; four operations for the divider's
 /// ~9: fast Blinn-Phong, 1 Ki, minimum of repeated calls, 1.27x → 1.16x
-/// fast Phong's time), and the lobe is `0` also where `|L+V|²` is below
-/// the normal range (`L` and `V` opposite to within `2^-63`, where the
-/// estimate of `1/|L+V|²` overflows): the same one compare, on every
-/// backend, so that the tier's cases agree across them. (A fast batch
-/// that runs the accurate loop, for a specular power the tables cannot
-/// scale, divides as that loop does.)
+/// fast Phong's time), with no test of the divisor. Precondition: the
+/// cosines come from [`SoaVec3::cosines_in_tier`](crate::SoaVec3) in the
+/// fast tier, whose `|L+V|²` has `MIN_POSITIVE` added (free in its first
+/// multiply-add): never below the normal range, so the estimate of its
+/// reciprocal never overflows, and `L = −V` gives `0/MIN_POSITIVE = 0`
+/// with no select (the compare against the normal range this replaces was
+/// one of the 41 vector operations per register; `BENCHMARKS.md`). Where
+/// `L` and `V` are opposite to within `2^-63` the quotient is then
+/// `(N·(L+V))⁺²/(|L+V|² + 2^-126)`, between 0 and the lobe's base (no
+/// representable half vector there; the previous form gave 0). (A fast
+/// batch that runs the accurate loop, for a specular power the tables
+/// cannot scale, divides as that loop does.)
 #[inline(always)]
 pub(crate) fn n_dot_h_squared<L: Lane>(c: Cosines<L>, fast: bool) -> L {
-    let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
     // `s·max(s, 0)`, not `max(s, 0)²`: a sum of `−∞` stays visible (NaN),
     // as the documented outcome of an infinite direction requires.
     let s = c.n_dot_half_sum;
     let square = s * s.max0();
     let len2 = c.half_sum_len2;
-    // Kept where `!(|L+V|² ≤ 0)` or `!(|L+V|² < 2^-126)` (NaN too): one
-    // compare for the quotient's zero-masking on AVX-512, where `≤` would
-    // add a mask inversion.
     if fast {
-        let smallest = L::splat(<L::Scalar as crate::Real>::MIN_POSITIVE);
-        L::select(len2.not_lt(smallest), square.div_fast(len2), zero)
+        square.div_fast(len2)
     } else {
+        let zero = L::splat(<L::Scalar as crate::Real>::ZERO);
+        // Kept where `!(|L+V|² ≤ 0)` (NaN too).
         L::select(len2.not_le(zero), square / len2, zero)
     }
 }

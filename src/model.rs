@@ -171,12 +171,15 @@ pub trait ShadingModel<T: Real>: Copy {
         light: &Light<T>,
         tier: PowTier,
     ) -> Terms<L> {
-        let c = n.cosines(SoaVec3::splat(light.direction()), v);
+        let l = SoaVec3::splat(light.direction());
         let (d, s) = self.scaled_powers(light.diffuse(), light.specular());
         let (d, s) = (L::splat(d), L::splat(s));
         let (diffuse, specular) = match tier {
-            PowTier::Accurate => self.light_terms_with(c, d, s, AccuratePow),
-            PowTier::Fast => self.light_terms_with(c, d, s, FastPow::new(self.lobe_exponent())),
+            PowTier::Accurate => self.light_terms_with(n.cosines(l, v), d, s, AccuratePow),
+            PowTier::Fast => {
+                let pow = FastPow::new(self.lobe_exponent());
+                self.light_terms_with(n.cosines_in_tier(l, v, pow.fast_tier()), d, s, pow)
+            }
         };
         Terms {
             ambient: L::splat(self.ambient_coefficient() * ambient),

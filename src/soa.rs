@@ -132,6 +132,35 @@ impl<L: Lane> SoaVec3<L> {
             half_sum_len2: h.dot(h),
         }
     }
+
+    /// [`cosines`](Self::cosines), in the fast tier (`fast`) with
+    /// `|L+V|²` computed as `MIN_POSITIVE + |L+V|²`: the constant is the
+    /// addend of the first multiply-add of the dot product, which costs
+    /// nothing on lanes that fuse (the product it replaces is one
+    /// instruction as well), and makes the fast Blinn-Phong quotient's
+    /// divisor normal, so that [`n_dot_h_squared`](crate::kernel::n_dot_h_squared)
+    /// needs no compare against the normal range (one vector operation per
+    /// register). It changes `|L+V|²` by at most `MIN_POSITIVE` plus one
+    /// rounding: nothing where every partial sum is `0` or at least
+    /// `2^-100` (`f32`; `2^-996` for `f64`), that is unless `L` and `V`
+    /// are opposite to within about `2^-50` (`2^-498`). NaN and `+∞`
+    /// propagate as before.
+    #[inline(always)]
+    #[must_use]
+    pub(crate) fn cosines_in_tier(self, l: Self, v: Self, fast: bool) -> Cosines<L> {
+        if !fast {
+            return self.cosines(l, v);
+        }
+        let h = l + v;
+        let seed = L::splat(<L::Scalar as Real>::MIN_POSITIVE);
+        Cosines {
+            n_dot_l: self.dot(l),
+            n_dot_v: self.dot(v),
+            l_dot_v: l.dot(v),
+            n_dot_half_sum: self.dot(h),
+            half_sum_len2: L::mul_add(h.z, h.z, L::mul_add(h.y, h.y, L::mul_add(h.x, h.x, seed))),
+        }
+    }
 }
 
 impl<L: Lane> Add for SoaVec3<L> {

@@ -1077,17 +1077,23 @@ pub fn n_dot_h<T: Real>(c: &Cos) -> f64 {
 /// which the intensity model raises to `α/2`; the product keeps a NaN or
 /// `−∞` sum visible), 0 where `L + V = 0`.
 ///
-/// Under [`with_fast_quotient`], the fast tier's form: also 0 where `|L+V|²`
-/// is below `T`'s normal range, and, with `estimate` (AVX-512's `f32`
-/// reciprocal estimate and Newton step, `Lane::div_fast`), NaN where
-/// `|L+V|²` is `+∞` or the quotient is not finite.
+/// Under [`with_fast_quotient`], the fast tier's form: `|L+V|²` has
+/// `MIN_POSITIVE` added (the kernel's seed, which keeps the divisor normal),
+/// and, with `estimate` (AVX-512's `f32` reciprocal estimate and Newton
+/// step, `Lane::div_fast`), NaN where `|L+V|²` is `+∞` or the quotient is
+/// not finite.
 pub fn n_dot_h_squared<T: Real>(c: &Cos) -> f64 {
     let (fast, estimate) = FAST_QUOTIENT.with(StdCell::get);
-    if c.h2 <= 0.0 || (fast && c.h2 < T::MIN_POSITIVE.to_f64()) {
+    let h2 = if fast {
+        r::<T>(c.h2 + T::MIN_POSITIVE.to_f64())
+    } else {
+        c.h2
+    };
+    if h2 <= 0.0 {
         return 0.0;
     }
-    let quotient = r::<T>(r::<T>(c.nh_sum * max0(c.nh_sum)) / c.h2);
-    if estimate && !c.h2.is_nan() && (c.h2.is_infinite() || quotient.is_infinite()) {
+    let quotient = r::<T>(r::<T>(c.nh_sum * max0(c.nh_sum)) / h2);
+    if estimate && !h2.is_nan() && (h2.is_infinite() || quotient.is_infinite()) {
         f64::NAN
     } else {
         quotient

@@ -1142,8 +1142,10 @@ impl Fmt {
     /// intensity model raises it to `α/2`), from the rounded sum `L + V`;
     /// `0` where `|L+V|² ≤ 0`.
     ///
-    /// `fast` (the fast tier): the lobe is also `0` where `|L+V|² < MIN_POSITIVE`
-    /// (below the normal range), and the quotient is [`div_fast`](Self::div_fast).
+    /// `fast` (the fast tier): `|L+V|²` is `MIN_POSITIVE + |L+V|²` (the
+    /// seed of its first multiply-add, `SoaVec3::cosines_in_tier`), never
+    /// below the normal range, with no test, and the quotient is
+    /// [`div_fast`](Self::div_fast).
     pub fn n_dot_h_squared(
         &self,
         ch: &mut Chooser,
@@ -1152,20 +1154,22 @@ impl Fmt {
         v: [f64; 3],
         fast: bool,
     ) -> Val {
+        if fast {
+            let h = [0, 1, 2].map(|i| self.add(Val::input(l[i]), Val::input(v[i])));
+            let seed = self.constant(self.min_normal());
+            let h2 = self.add(
+                self.add(self.add(seed, self.square(h[0])), self.square(h[1])),
+                self.square(h[2]),
+            );
+            let s = self.dot_vals(n.map(Val::input), h);
+            return self.div_fast(self.mul(s, self.max0(s)), h2);
+        }
         let Some((h, h2)) = self.half_sum(ch, l, v) else {
             return Val::point(0.0);
         };
-        if fast && self.below_normal(ch, h2) {
-            return Val::point(0.0);
-        }
         // `s·max(s, 0)`, as the kernel: a sum of `−∞` gives NaN.
         let s = self.dot_vals(n.map(Val::input), h);
-        let square = self.mul(s, self.max0(s));
-        if fast {
-            self.div_fast(square, h2)
-        } else {
-            self.div(square, h2)
-        }
+        self.div(self.mul(s, self.max0(s)), h2)
     }
 
     /// The smallest positive normal value.
@@ -1175,19 +1179,6 @@ impl Fmt {
         } else {
             f64::MIN_POSITIVE
         }
-    }
-
-    /// The kernels' `|L+V|² < MIN_POSITIVE` for a positive `a` (`false` for
-    /// NaN and `+∞`).
-    fn below_normal(&self, ch: &mut Chooser, a: Val) -> bool {
-        if a.unknown {
-            return ch.decide(false, true);
-        }
-        if a.special() {
-            return false;
-        }
-        let m = self.min_normal();
-        ch.decide(a.x < m, a.lo < m && a.hi >= m)
     }
 
     /// `Lane::div_fast`: the division on most backends, AVX-512's
@@ -1286,7 +1277,10 @@ impl Fmt {
                 self.lobe(ch, pow, a, rv, ks_is, m.alpha)
             }
             Lobe::Blinn => {
-                let base = self.n_dot_h_squared(ch, n, l, v, pow.is_fast());
+                // A fast `f32` batch with `α = 0` runs the accurate loop
+                // (`x^0 = 1` in both tiers), with its quotient.
+                let fast = pow.is_fast() && !(self.single && m.alpha == 0.0);
+                let base = self.n_dot_h_squared(ch, n, l, v, fast);
                 self.lobe(ch, pow, a, base, ks_is, m.alpha * 0.5)
             }
         };
