@@ -127,8 +127,9 @@ pub(crate) fn n_dot_h<L: Lane>(c: Cosines<L>) -> L {
 /// fast tier, whose `|L+V|²` has `MIN_POSITIVE` added (free in its first
 /// multiply-add): never below the normal range, so the estimate of its
 /// reciprocal never overflows, and `L = −V` gives `0/MIN_POSITIVE = 0`
-/// with no select (the compare against the normal range this replaces was
-/// one of the 41 vector operations per register; `BENCHMARKS.md`). Where
+/// with no select (the compare against the normal range this replaces:
+/// 41 → 40 vector operations per register on AVX-512, with no change in
+/// time measured, `BENCHMARKS.md`). Where
 /// `L` and `V` are opposite to within `2^-63` the quotient is then
 /// `(N·(L+V))⁺²/(|L+V|² + 2^-126)`, between 0 and the lobe's base (no
 /// representable half vector there; the previous form gave 0). (A fast

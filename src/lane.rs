@@ -187,8 +187,9 @@ pub trait Lane:
     /// (where `|self| ≥ 2^-124`). NaN operands give NaN. For other
     /// divisors (`±0`, subnormal, `±∞`, beyond `2^126`) the result is
     /// unspecified (the estimate's `∞ − ∞` or `0·∞` may give NaN where the
-    /// division does not): Blinn-Phong's kernel masks the zero and
-    /// subnormal ones away, and its docs give the infinite ones' outcome.
+    /// division does not): Blinn-Phong's kernel adds `MIN_POSITIVE` to
+    /// its divisor (never zero or subnormal then), and its docs give the
+    /// infinite ones' outcome.
     #[inline(always)]
     #[must_use]
     fn div_fast(self, divisor: Self) -> Self {
