@@ -140,11 +140,12 @@ impl<L: Lane> SoaVec3<L> {
     /// instruction as well), and makes the fast Blinn-Phong quotient's
     /// divisor normal, so that [`n_dot_h_squared`](crate::kernel::n_dot_h_squared)
     /// needs no compare against the normal range (one vector operation per
-    /// register). It changes `|L+V|²` by at most `MIN_POSITIVE` plus one
-    /// rounding: nothing where every partial sum is `0` or at least
-    /// `2^-100` (`f32`; `2^-996` for `f64`), that is unless `L` and `V`
-    /// are opposite to within about `2^-50` (`2^-498`). NaN and `+∞`
-    /// propagate as before.
+    /// register). The constant moves the exact sums by `MIN_POSITIVE`:
+    /// relative to `|L+V|² ≥ 2^-100` (`f32`; `2^-966` for `f64`) at most
+    /// `2^-26` (`2^-56`), well inside the dot product's own rounding, so
+    /// the result differs from the unseeded one, if at all, by a rounding
+    /// the constant tips, unless `L` and `V` are opposite to within about
+    /// `2^-50` (`2^-483`). NaN and `+∞` propagate as before.
     #[inline(always)]
     #[must_use]
     pub(crate) fn cosines_in_tier(self, l: Self, v: Self, fast: bool) -> Cosines<L> {
