@@ -123,14 +123,7 @@ impl<L: Lane> SoaVec3<L> {
     #[inline(always)]
     #[must_use]
     pub fn cosines(self, l: Self, v: Self) -> Cosines<L> {
-        let h = l + v;
-        Cosines {
-            n_dot_l: self.dot(l),
-            n_dot_v: self.dot(v),
-            l_dot_v: l.dot(v),
-            n_dot_half_sum: self.dot(h),
-            half_sum_len2: h.dot(h),
-        }
+        self.cosines_in_tier(l, v, false)
     }
 
     /// [`cosines`](Self::cosines), in the fast tier (`fast`) with
@@ -149,17 +142,19 @@ impl<L: Lane> SoaVec3<L> {
     #[inline(always)]
     #[must_use]
     pub(crate) fn cosines_in_tier(self, l: Self, v: Self, fast: bool) -> Cosines<L> {
-        if !fast {
-            return self.cosines(l, v);
-        }
         let h = l + v;
-        let seed = L::splat(<L::Scalar as Real>::MIN_POSITIVE);
+        let half_sum_len2 = if fast {
+            let seed = L::splat(<L::Scalar as Real>::MIN_POSITIVE);
+            L::mul_add(h.z, h.z, L::mul_add(h.y, h.y, L::mul_add(h.x, h.x, seed)))
+        } else {
+            h.dot(h)
+        };
         Cosines {
             n_dot_l: self.dot(l),
             n_dot_v: self.dot(v),
             l_dot_v: l.dot(v),
             n_dot_half_sum: self.dot(h),
-            half_sum_len2: L::mul_add(h.z, h.z, L::mul_add(h.y, h.y, L::mul_add(h.x, h.x, seed))),
+            half_sum_len2,
         }
     }
 }
