@@ -9,8 +9,8 @@
 //!
 //! ```text
 //! RUSTFLAGS="-C panic=abort -C link-arg=-nostartfiles -C link-arg=-nostdlib -C link-arg=-static" \
-//!   cargo build --release --target x86_64-unknown-linux-gnu
-//! ./target/x86_64-unknown-linux-gnu/release/no_std_check; echo $?
+//!   cargo build --target x86_64-unknown-linux-gnu
+//! ./target/x86_64-unknown-linux-gnu/debug/no_std_check; echo $?
 //! ```
 
 #![no_std]
